@@ -26,6 +26,7 @@ find_package(spdlog CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Eigen3 3.3 CONFIG REQUIRED)
 find_package(Qhull CONFIG REQUIRED)
+find_package(tomlplusplus CONFIG REQUIRED)
 find_path(DUSTGROW_CGAL_INCLUDE CGAL/Min_sphere_of_spheres_d.h REQUIRED)
 find_path(DUSTGROW_RANDOM123_INCLUDE Random123/philox.h REQUIRED)
 

@@ -5,7 +5,8 @@
 
 add_library(dustgrow_core STATIC
     core/error.cpp
-    core/random.cpp)
+    core/random.cpp
+    core/json.cpp)
 target_include_directories(dustgrow_core PUBLIC
     "${PROJECT_SOURCE_DIR}/include"
     "${PROJECT_BINARY_DIR}/generated/include")
@@ -56,8 +57,39 @@ endif()
 # The only layer that includes HDF5.
 add_library(dustgrow_archive STATIC
     archive/hdf5_support.cpp
-    archive/aggregate_file.cpp)
-target_link_libraries(dustgrow_archive PUBLIC dustgrow_growth PRIVATE HDF5::HDF5)
+    archive/aggregate_file.cpp
+    archive/campaign_archive.cpp)
+target_link_libraries(dustgrow_archive PUBLIC dustgrow_growth dustgrow_campaign_model
+    PRIVATE HDF5::HDF5)
+
+# Campaign model (campaign.md §1, §2, §6): tasks and their identity, the
+# manifest (toml++, this one translation unit) and the reducer. No MPI, no HDF5.
+# The embedded default manifest is campaigns/demo.toml, compiled in.
+file(READ "${PROJECT_SOURCE_DIR}/campaigns/demo.toml" DUSTGROW_DEMO_MANIFEST)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+    "${PROJECT_SOURCE_DIR}/campaigns/demo.toml")
+configure_file(campaign/default_manifest.cpp.in
+    "${PROJECT_BINARY_DIR}/generated/default_manifest.cpp" @ONLY)
+add_library(dustgrow_campaign_model STATIC
+    campaign/task.cpp
+    campaign/manifest.cpp
+    campaign/reducer.cpp
+    "${PROJECT_BINARY_DIR}/generated/default_manifest.cpp")
+target_link_libraries(dustgrow_campaign_model PUBLIC dustgrow_growth dustgrow_metrics
+    PRIVATE tomlplusplus::tomlplusplus)
+
+# The campaign runner: ledger, worker, master/reducer/worker roles; the only
+# layer that includes MPI (comm.cpp).
+add_library(dustgrow_campaign STATIC
+    campaign/serialize.cpp
+    campaign/ledger.cpp
+    campaign/task_runner.cpp
+    campaign/comm.cpp
+    campaign/runner.cpp)
+target_link_libraries(dustgrow_campaign PUBLIC dustgrow_archive dustgrow_campaign_model)
+if(DUSTGROW_HAVE_MPI)
+    target_link_libraries(dustgrow_campaign PRIVATE MPI::MPI_CXX)
+endif()
 
 if(DUSTGROW_HAVE_CUDA)
     # Compile check: the pair kernel builds as device code (the future GPU
@@ -73,6 +105,6 @@ add_executable(dustgrow
     app/collide_command.cpp
     app/grow_command.cpp
     app/measure_command.cpp
-    app/json.cpp)
-target_link_libraries(dustgrow PRIVATE dustgrow_archive dustgrow_metrics CLI11::CLI11
+    app/campaign_command.cpp)
+target_link_libraries(dustgrow PRIVATE dustgrow_campaign dustgrow_archive dustgrow_metrics CLI11::CLI11
     spdlog::spdlog)

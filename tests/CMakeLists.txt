@@ -30,8 +30,24 @@ dustgrow_add_test(unit_growth unit unit/test_sampling.cpp unit/test_aggregate_fi
 target_link_libraries(unit_growth PRIVATE HDF5::HDF5) # to write foreign and corrupt files
 dustgrow_add_test(unit_metrics unit unit/test_metrics.cpp)
 dustgrow_add_test(unit_cli unit unit/test_cli.cpp unit/test_grow_cli.cpp unit/test_measure_cli.cpp)
+dustgrow_add_test(unit_manifest unit unit/test_manifest.cpp)
+target_link_libraries(unit_manifest PRIVATE dustgrow_campaign_model)
+target_compile_definitions(unit_manifest PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+dustgrow_add_test(unit_reducer unit unit/test_reducer.cpp)
+target_link_libraries(unit_reducer PRIVATE dustgrow_campaign_model)
+
+dustgrow_add_test(unit_ledger unit unit/test_ledger.cpp)
+target_link_libraries(unit_ledger PRIVATE dustgrow_campaign)
 
 dustgrow_add_test(integration_growth integration integration/test_growth.cpp)
 if(DUSTGROW_HAVE_OPENMP)
     target_compile_definitions(integration_growth PRIVATE DUSTGROW_TEST_THREADS=2)
+endif()
+
+# The campaign runner end to end, under mpirun (label mpi).
+if(DUSTGROW_HAVE_MPI)
+    dustgrow_add_test(integration_campaign mpi integration/test_campaign.cpp)
+    target_link_libraries(integration_campaign PRIVATE dustgrow_campaign HDF5::HDF5)
+    target_compile_definitions(integration_campaign PRIVATE
+        "DUSTGROW_MPIEXEC=\"${MPIEXEC_EXECUTABLE}\"")
 endif()

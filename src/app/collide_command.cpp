@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "command_support.hpp"
 #include "commands.hpp"
-#include "json.hpp"
+#include "dustgrow/core/json.hpp"
 
 #include "dustgrow/config.hpp"
 #include "dustgrow/core/error.hpp"

@@ -27,4 +27,7 @@ CommandAction add_grow_command(CLI::App& app);
 /// `dustgrow measure`: the structure metrics of aggregate files.
 CommandAction add_measure_command(CLI::App& app);
 
+/// `dustgrow campaign`: validate, run, summary and status of campaigns.
+CommandAction add_campaign_command(CLI::App& app);
+
 } // namespace dustgrow::app

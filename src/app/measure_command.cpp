@@ -2,7 +2,7 @@
 // `dustgrow measure`: the structure metrics of aggregates made anywhere.
 #include "command_support.hpp"
 #include "commands.hpp"
-#include "json.hpp"
+#include "dustgrow/core/json.hpp"
 
 #include "dustgrow/archive/aggregate_file.hpp"
 #include "dustgrow/metrics/metrics.hpp"

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "dustgrow/archive/aggregate_file.hpp"
 
+#include "atomic_file.hpp"
 #include "hdf5_support.hpp"
 
 #include "dustgrow/config.hpp"
@@ -28,10 +29,6 @@ std::string directory_of(const std::string& path) {
     return slash == 0 ? "/" : path.substr(0, slash);
 }
 
-std::string temporary_path(const std::string& path) {
-    return path + ".tmp." + std::to_string(::getpid());
-}
-
 void fsync_path(const std::string& path, bool directory) {
     const int fd = ::open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
     if (fd < 0) {
@@ -44,9 +41,15 @@ void fsync_path(const std::string& path, bool directory) {
     }
 }
 
-/// Makes the finished temporary file the file at `path` (fsync, rename,
-/// directory fsync); removes the temporary file on failure.
-void commit(const std::string& temporary, const std::string& path) {
+} // namespace
+
+namespace archive_detail {
+
+std::string temporary_path(const std::string& path) {
+    return path + ".tmp." + std::to_string(::getpid());
+}
+
+void commit_temporary(const std::string& temporary, const std::string& path) {
     try {
         fsync_path(temporary, false);
         if (std::rename(temporary.c_str(), path.c_str()) != 0) {
@@ -59,6 +62,10 @@ void commit(const std::string& temporary, const std::string& path) {
         throw;
     }
 }
+
+} // namespace archive_detail
+
+namespace {
 
 std::vector<double> interleave(const AlignedVector& x, const AlignedVector& y,
                                const AlignedVector& z) {
@@ -310,7 +317,7 @@ std::vector<double> read_rows(const hdf5::File& f, const std::string& name, std:
 } // namespace
 
 void write_file_atomically(const std::string& path, const std::string& content) {
-    const std::string temporary = temporary_path(path);
+    const std::string temporary = archive_detail::temporary_path(path);
     {
         std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
         if (!out) {
@@ -323,94 +330,112 @@ void write_file_atomically(const std::string& path, const std::string& content) 
             throw ArchiveError(path + ": write failed");
         }
     }
-    commit(temporary, path);
+    archive_detail::commit_temporary(temporary, path);
 }
+
+namespace {
+
+/// Everything of the aggregate file but closing it.
+void write_growth_contents(const hdf5::File& f, const GrowthState& state,
+                           const RunProvenance& provenance) {
+    hdf5::set_attribute(f, "/", "format", std::string(aggregate_format_name));
+    hdf5::set_attribute(f, "/", "schema_version",
+                        static_cast<std::int64_t>(aggregate_schema_version));
+    hdf5::set_attribute(f, "/", "code_version", std::string("dustgrow ") + DUSTGROW_VERSION);
+    hdf5::set_attribute(f, "/", "status", std::string(to_string(state.phase)));
+    hdf5::set_attribute(f, "/", "description",
+                        std::string("an aggregate grown by dustgrow (growing and relaxing "
+                                    "files are checkpoints; see README.md for the layout)"));
+    hdf5::set_attribute(f, "/", "provenance_threads",
+                        static_cast<std::int64_t>(provenance.threads));
+    hdf5::set_attribute(f, "/", "provenance_wall_s", provenance.total_wall_s);
+    write_parameters(f, state.parameters);
+
+    const ParticleState& p = state.particles;
+    const hsize_t n = p.size();
+    hdf5::create_group(f, "/aggregate");
+    hdf5::set_attribute(f, "/aggregate", "description",
+                        std::string("the monomers; status 'complete': the relaxed aggregate"));
+    hdf5::write_doubles(f, "/aggregate/positions_cm", interleave(p.x, p.y, p.z), {n, 3}, "cm",
+                        "monomer centres, centred on the centre of mass when complete");
+    hdf5::write_doubles(f, "/aggregate/radii_cm", {p.radius_cm.begin(), p.radius_cm.end()}, {n},
+                        "cm", "monomer radii");
+    hdf5::write_doubles(f, "/aggregate/velocities_cm_s", interleave(p.vx, p.vy, p.vz), {n, 3},
+                        "cm/s", "monomer velocities");
+    hdf5::write_doubles(f, "/aggregate/spins_rad_s", interleave(p.wx, p.wy, p.wz), {n, 3}, "rad/s",
+                        "monomer angular velocities");
+    write_collisions(f, state.collisions);
+
+    hdf5::create_group(f, "/state");
+    hdf5::set_attribute(f, "/state", "description",
+                        std::string("what a resume needs beyond /aggregate"));
+    hdf5::write_doubles(f, "/state/forces_dyn", interleave(p.fx, p.fy, p.fz), {n, 3}, "dyn",
+                        "forces of the last force evaluation (used while relaxing)");
+    hdf5::write_doubles(f, "/state/torques_dyn_cm", interleave(p.tx, p.ty, p.tz), {n, 3}, "dyn cm",
+                        "torques of the last force evaluation (used while relaxing)");
+    write_contacts(f, "/state/", state.contacts, "at the last force evaluation");
+    // Written from the relaxation's first step on (the checkpoint at the
+    // switch to relaxing comes before it).
+    if (state.phase == GrowthPhase::relaxing && state.relax_start_particles.size() == n) {
+        const ParticleState& r = state.relax_start_particles;
+        hdf5::write_doubles(f, "/state/relax_start_positions_cm", interleave(r.x, r.y, r.z),
+                            {r.size(), 3}, "cm",
+                            "the aggregate when the relaxation started (at rest): a failed "
+                            "relaxation is redone from here");
+        write_contacts(f, "/state/relax_start_", state.relax_start_contacts,
+                       "when the relaxation started");
+    }
+    hdf5::set_attribute(f, "/state", "relax_steps_done", state.relax_steps_done);
+    hdf5::set_attribute(f, "/state", "relax_steps_total", state.relax_steps_total);
+    hdf5::set_attribute(f, "/state", "relax_energy_start_erg", state.relax_energy_start_erg);
+    hdf5::set_attribute(f, "/state", "relax_wall_s", state.relax_wall_s);
+    hdf5::set_attribute(f, "/state", "relax_dt_retries",
+                        static_cast<std::uint64_t>(state.relax_dt_retries));
+
+    if (!state.trajectory.empty()) {
+        hdf5::create_group(f, "/trajectory");
+        hdf5::set_attribute(f, "/trajectory", "description",
+                            std::string("the monomers after each collision"));
+        for (const TrajectoryFrame& frame : state.trajectory) {
+            char name[64];
+            std::snprintf(name, sizeof name, "/trajectory/collision_%06u", frame.collision);
+            hdf5::create_group(f, name);
+            const hsize_t k = frame.radii_cm.size();
+            hdf5::write_doubles(f, std::string(name) + "/positions_cm", frame.positions_cm, {k, 3},
+                                "cm", "monomer centres after this collision");
+            hdf5::write_doubles(f, std::string(name) + "/radii_cm", frame.radii_cm, {k}, "cm",
+                                "monomer radii");
+        }
+    }
+}
+
+} // namespace
 
 void write_growth_file(const std::string& path, const GrowthState& state,
                        const RunProvenance& provenance) {
-    const std::string temporary = temporary_path(path);
+    const std::string temporary = archive_detail::temporary_path(path);
     try {
         hdf5::File f = hdf5::create_file(temporary);
         f.path = path; // messages name the file the user asked for
-        hdf5::set_attribute(f, "/", "format", std::string(aggregate_format_name));
-        hdf5::set_attribute(f, "/", "schema_version",
-                            static_cast<std::int64_t>(aggregate_schema_version));
-        hdf5::set_attribute(f, "/", "code_version", std::string("dustgrow ") + DUSTGROW_VERSION);
-        hdf5::set_attribute(f, "/", "status", std::string(to_string(state.phase)));
-        hdf5::set_attribute(f, "/", "description",
-                            std::string("an aggregate grown by dustgrow (growing and relaxing "
-                                        "files are checkpoints; see README.md for the layout)"));
-        hdf5::set_attribute(f, "/", "provenance_threads",
-                            static_cast<std::int64_t>(provenance.threads));
-        hdf5::set_attribute(f, "/", "provenance_wall_s", provenance.total_wall_s);
-        write_parameters(f, state.parameters);
-
-        const ParticleState& p = state.particles;
-        const hsize_t n = p.size();
-        hdf5::create_group(f, "/aggregate");
-        hdf5::set_attribute(f, "/aggregate", "description",
-                            std::string("the monomers; status 'complete': the relaxed aggregate"));
-        hdf5::write_doubles(f, "/aggregate/positions_cm", interleave(p.x, p.y, p.z), {n, 3}, "cm",
-                            "monomer centres, centred on the centre of mass when complete");
-        hdf5::write_doubles(f, "/aggregate/radii_cm", {p.radius_cm.begin(), p.radius_cm.end()}, {n},
-                            "cm", "monomer radii");
-        hdf5::write_doubles(f, "/aggregate/velocities_cm_s", interleave(p.vx, p.vy, p.vz), {n, 3},
-                            "cm/s", "monomer velocities");
-        hdf5::write_doubles(f, "/aggregate/spins_rad_s", interleave(p.wx, p.wy, p.wz), {n, 3},
-                            "rad/s", "monomer angular velocities");
-        write_collisions(f, state.collisions);
-
-        hdf5::create_group(f, "/state");
-        hdf5::set_attribute(f, "/state", "description",
-                            std::string("what a resume needs beyond /aggregate"));
-        hdf5::write_doubles(f, "/state/forces_dyn", interleave(p.fx, p.fy, p.fz), {n, 3}, "dyn",
-                            "forces of the last force evaluation (used while relaxing)");
-        hdf5::write_doubles(f, "/state/torques_dyn_cm", interleave(p.tx, p.ty, p.tz), {n, 3},
-                            "dyn cm", "torques of the last force evaluation (used while relaxing)");
-        write_contacts(f, "/state/", state.contacts, "at the last force evaluation");
-        // Written from the relaxation's first step on (the checkpoint at the
-        // switch to relaxing comes before it).
-        if (state.phase == GrowthPhase::relaxing && state.relax_start_particles.size() == n) {
-            const ParticleState& r = state.relax_start_particles;
-            hdf5::write_doubles(f, "/state/relax_start_positions_cm", interleave(r.x, r.y, r.z),
-                                {r.size(), 3}, "cm",
-                                "the aggregate when the relaxation started (at rest): a failed "
-                                "relaxation is redone from here");
-            write_contacts(f, "/state/relax_start_", state.relax_start_contacts,
-                           "when the relaxation started");
-        }
-        hdf5::set_attribute(f, "/state", "relax_steps_done", state.relax_steps_done);
-        hdf5::set_attribute(f, "/state", "relax_steps_total", state.relax_steps_total);
-        hdf5::set_attribute(f, "/state", "relax_energy_start_erg", state.relax_energy_start_erg);
-        hdf5::set_attribute(f, "/state", "relax_wall_s", state.relax_wall_s);
-        hdf5::set_attribute(f, "/state", "relax_dt_retries",
-                            static_cast<std::uint64_t>(state.relax_dt_retries));
-
-        if (!state.trajectory.empty()) {
-            hdf5::create_group(f, "/trajectory");
-            hdf5::set_attribute(f, "/trajectory", "description",
-                                std::string("the monomers after each collision"));
-            for (const TrajectoryFrame& frame : state.trajectory) {
-                char name[64];
-                std::snprintf(name, sizeof name, "/trajectory/collision_%06u", frame.collision);
-                hdf5::create_group(f, name);
-                const hsize_t k = frame.radii_cm.size();
-                hdf5::write_doubles(f, std::string(name) + "/positions_cm", frame.positions_cm,
-                                    {k, 3}, "cm", "monomer centres after this collision");
-                hdf5::write_doubles(f, std::string(name) + "/radii_cm", frame.radii_cm, {k}, "cm",
-                                    "monomer radii");
-            }
-        }
+        write_growth_contents(f, state, provenance);
         f.handle.close(path + ": cannot finish writing the file");
     } catch (...) {
         std::remove(temporary.c_str());
         throw;
     }
-    commit(temporary, path);
+    archive_detail::commit_temporary(temporary, path);
 }
 
-GrowthState read_growth_file(const std::string& path) {
-    const hdf5::File f = hdf5::open_file_read_only(path);
+std::string growth_file_image(const GrowthState& state, const RunProvenance& provenance) {
+    hdf5::File f = hdf5::create_memory_file("(checkpoint image)");
+    write_growth_contents(f, state, provenance);
+    return hdf5::file_image(f);
+}
+
+namespace {
+
+GrowthState read_growth_contents(const hdf5::File& f) {
+    const std::string& path = f.path;
     check_is_dustgrow(f);
     GrowthState state;
     state.parameters = read_parameters(f);
@@ -479,6 +504,17 @@ GrowthState read_growth_file(const std::string& path) {
                            std::to_string(state.collisions.size()) + " collisions recorded");
     }
     return state;
+}
+
+} // namespace
+
+GrowthState read_growth_file(const std::string& path) {
+    return read_growth_contents(hdf5::open_file_read_only(path));
+}
+
+GrowthState read_growth_image(const std::string& image, const std::string& name) {
+    const hdf5::File f = hdf5::open_memory_file(image, name);
+    return read_growth_contents(f);
 }
 
 namespace {

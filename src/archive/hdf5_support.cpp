@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "hdf5_support.hpp"
 
+#include <algorithm>
 #include <mutex>
 
 namespace dustgrow::hdf5 {
@@ -157,6 +158,99 @@ File open_file_read_only(const std::string& path) {
     file.handle = check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, access.get()), H5Fclose, file,
                         "cannot open as HDF5 (missing, unreadable or corrupt)");
     return file;
+}
+
+File create_memory_file(const std::string& name) {
+    quiet();
+    File file;
+    file.path = name;
+    const Handle access = file_access();
+    H5Pset_fapl_core(access.get(), 1 << 16, false);
+    file.handle = check(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), H5Fclose,
+                        file, "cannot create a file in memory");
+    return file;
+}
+
+std::string file_image(const File& file) {
+    if (H5Fflush(file.handle.get(), H5F_SCOPE_GLOBAL) < 0) {
+        fail(file, "cannot flush the file image");
+    }
+    const ssize_t size = H5Fget_file_image(file.handle.get(), nullptr, 0);
+    if (size < 0) {
+        fail(file, "cannot get the file image size");
+    }
+    std::string image(static_cast<std::size_t>(size), '\0');
+    if (H5Fget_file_image(file.handle.get(), image.data(), image.size()) != size) {
+        fail(file, "cannot copy the file image");
+    }
+    return image;
+}
+
+File open_memory_file(const std::string& image, const std::string& name) {
+    quiet();
+    File file;
+    file.path = name;
+    const Handle access = file_access();
+    H5Pset_fapl_core(access.get(), 1 << 16, false);
+    // HDF5 copies the buffer (no H5LT_FILE_IMAGE_DONT_COPY semantics here).
+    if (H5Pset_file_image(access.get(), const_cast<char*>(image.data()), image.size()) < 0) {
+        fail(file, "cannot use the file image");
+    }
+    file.handle = check(H5Fopen(name.c_str(), H5F_ACC_RDONLY, access.get()), H5Fclose, file,
+                        "not a readable HDF5 file image (truncated or corrupt)");
+    return file;
+}
+
+File open_file_read_write(const std::string& path) {
+    quiet();
+    File file;
+    file.path = path;
+    const Handle access = file_access();
+    file.handle = check(H5Fopen(path.c_str(), H5F_ACC_RDWR, access.get()), H5Fclose, file,
+                        "cannot open as HDF5 for writing");
+    return file;
+}
+
+void write_strings(const File& file, const std::string& name, const std::vector<std::string>& data,
+                   const std::string& description) {
+    std::size_t width = 1;
+    for (const std::string& text : data) {
+        width = std::max(width, text.size() + 1);
+    }
+    std::string packed(width * data.size(), '\0');
+    for (std::size_t i = 0; i < data.size(); ++i) {
+        packed.replace(i * width, data[i].size(), data[i]);
+    }
+    const Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(type.get(), width);
+    H5Tset_strpad(type.get(), H5T_STR_NULLTERM);
+    H5Tset_cset(type.get(), H5T_CSET_UTF8);
+    write_dataset(file, name, type.get(), type.get(), packed.data(), {data.size()});
+    describe(file, name, "", description);
+}
+
+std::vector<std::string> read_strings(const File& file, const std::string& name) {
+    const Handle set = check(H5Dopen2(file.handle.get(), name.c_str(), H5P_DEFAULT), H5Dclose, file,
+                             "missing dataset " + name);
+    const Handle type(H5Dget_type(set.get()), H5Tclose);
+    if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0) {
+        fail(file, name + " is not a dataset of fixed-length strings");
+    }
+    const Handle space(H5Dget_space(set.get()), H5Sclose);
+    const hssize_t count = H5Sget_simple_extent_npoints(space.get());
+    const std::size_t width = H5Tget_size(type.get());
+    std::string packed(width * static_cast<std::size_t>(std::max<hssize_t>(count, 0)), '\0');
+    if (count > 0 &&
+        H5Dread(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, packed.data()) < 0) {
+        fail(file, "cannot read " + name);
+    }
+    std::vector<std::string> out;
+    for (hssize_t i = 0; i < count; ++i) {
+        std::string text = packed.substr(static_cast<std::size_t>(i) * width, width);
+        text.resize(std::min(text.find('\0'), text.size()));
+        out.push_back(std::move(text));
+    }
+    return out;
 }
 
 Handle create_group(const File& file, const std::string& name) {

@@ -65,6 +65,20 @@ struct File {
 File create_file(const std::string& path);
 File open_file_read_only(const std::string& path);
 
+/// A file that lives in memory only (HDF5's core driver, no backing store).
+File create_memory_file(const std::string& name);
+/// The bytes of a memory file as a file on disk would hold them.
+std::string file_image(const File& file);
+/// Opens an image made by file_image (read only).
+File open_memory_file(const std::string& image, const std::string& name);
+/// Opens for adding objects.
+File open_file_read_write(const std::string& path);
+
+// Strings as a 1-D dataset of fixed-length strings.
+void write_strings(const File& file, const std::string& name, const std::vector<std::string>& data,
+                   const std::string& description);
+std::vector<std::string> read_strings(const File& file, const std::string& name);
+
 Handle create_group(const File& file, const std::string& name);
 bool exists(const File& file, const std::string& name);
 

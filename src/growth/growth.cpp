@@ -70,6 +70,9 @@ double seconds_since(Clock::time_point start) {
 }
 
 bool stop_requested(const GrowthControl& control) {
+    if (control.poll) {
+        control.poll();
+    }
     return control.stop_requested != nullptr &&
            control.stop_requested->load(std::memory_order_relaxed);
 }

@@ -53,6 +53,12 @@ void write_growth_file(const std::string& path, const GrowthState& state,
 /// Reads a state written by write_growth_file (to resume it).
 GrowthState read_growth_file(const std::string& path);
 
+/// The same file as bytes (an HDF5 file image, written in memory): how a
+/// worker sends a checkpoint to the master, which writes it as a file.
+std::string growth_file_image(const GrowthState& state, const RunProvenance& provenance);
+/// Reads a state from such an image; `name` is used in messages.
+GrowthState read_growth_image(const std::string& image, const std::string& name);
+
 /// Centres and radii of an aggregate, from any supported format.
 struct Aggregate {
     std::vector<Vec3> positions_cm;

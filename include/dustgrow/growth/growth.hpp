@@ -93,6 +93,9 @@ struct GrowthControl {
     std::optional<std::uint32_t> stop_after_collisions;
     /// Checked regularly; when set, growth stops at the last consistent state.
     const std::atomic<bool>* stop_requested = nullptr;
+    /// Called just before each check of `stop_requested` (every 1024 steps):
+    /// where a front end looks for stop messages or deadlines and sets the flag.
+    std::function<void()> poll;
     bool record_trajectory = false;
     std::function<void(const GrowthState&)> checkpoint;
     std::function<void(const GrowthState&, const CollisionRecord&)> on_collision;

@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include "json.hpp"
+#include "dustgrow/core/json.hpp"
 
 #include "dustgrow/core/error.hpp"
 
 #include <cmath>
 #include <cstdio>
 
-namespace dustgrow::app {
+namespace dustgrow {
 
 std::string json_quote(std::string_view text) {
     std::string out = "\"";
@@ -103,4 +103,4 @@ JsonObject& JsonObject::raw(std::string_view name, const std::string& json) {
     return *this;
 }
 
-} // namespace dustgrow::app
+} // namespace dustgrow

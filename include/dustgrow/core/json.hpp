@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-namespace dustgrow::app {
+namespace dustgrow {
 
 /// A flat JSON object written in insertion order. Numbers are written with
 /// the shortest text that reads back exactly; NaN and infinities become null.
@@ -31,4 +31,4 @@ private:
 /// `text` as a JSON string literal, quotes included.
 std::string json_quote(std::string_view text);
 
-} // namespace dustgrow::app
+} // namespace dustgrow

@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+/// What a worker does with one task: grow the aggregate (from a checkpoint
+/// when there is one), measure it, and report checkpoints on the way.
+
+#include "dustgrow/campaign/task.hpp"
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+namespace dustgrow {
+struct GrowthState;
+}
+
+namespace dustgrow::campaign {
+
+struct TaskRunControl {
+    int threads = 1;
+    /// A checkpoint goes out after a collision (or during the relaxation)
+    /// once this much wall time has passed since the last one; 0: after
+    /// every collision.
+    double checkpoint_interval_s = 10.0;
+    const std::atomic<bool>* stop_requested = nullptr;
+    /// Called often (every 1024 steps); may set the stop flag.
+    std::function<void()> poll;
+    /// A checkpoint as an aggregate-file image, with the collisions done.
+    std::function<void(const std::string& image, std::uint32_t collisions_done)> checkpoint;
+    /// After each collision and during the relaxation (about once a second).
+    std::function<void(std::uint32_t collisions_done, std::uint32_t collisions_total,
+                       const char* phase)>
+        progress;
+};
+
+enum class TaskOutcome { finished, stopped };
+
+struct TaskRun {
+    TaskOutcome outcome = TaskOutcome::finished;
+    TaskResult result;            ///< when finished (possibly failed)
+    std::string checkpoint_image; ///< when stopped: where to continue
+    std::string checkpoint_note;  ///< why a given checkpoint was not used (empty: used or none)
+};
+
+/// Runs the task to completion, or until the stop flag is set. A
+/// numerical failure is a finished, failed result with its reason.
+/// `checkpoint_image` (may be empty) is used only if it belongs to this
+/// task (same parameters and seed); otherwise the task starts afresh and
+/// `checkpoint_note` says why.
+TaskRun run_task(const Task& task, const std::string& checkpoint_image, std::uint32_t resumes,
+                 const TaskRunControl& control);
+
+} // namespace dustgrow::campaign

@@ -1,0 +1,540 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// `dustgrow campaign`: validate, run, summary, status (campaign.md).
+#include "commands.hpp"
+
+#include "dustgrow/archive/campaign_archive.hpp"
+#include "dustgrow/campaign/comm.hpp"
+#include "dustgrow/campaign/manifest.hpp"
+#include "dustgrow/campaign/runner.hpp"
+#include "dustgrow/campaign/serialize.hpp"
+#include "dustgrow/core/json.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <unistd.h>
+
+namespace dustgrow::app {
+
+namespace {
+
+using namespace dustgrow::campaign;
+
+std::atomic<bool> stop_signal{false};
+
+extern "C" void request_campaign_stop(int) {
+    stop_signal.store(true);
+}
+
+struct CampaignOptions {
+    std::string manifest;
+    std::string archive;
+    int threads = 1;
+    double checkpoint_s = 10.0;
+    std::string stop_after;
+    double archive_interval_s = 5.0;
+    bool csv = false;
+    bool json = false;
+    double watch_s = 0.0;
+};
+
+Manifest load(const std::string& path) {
+    return path.empty() ? default_manifest() : load_manifest(path);
+}
+
+/// "90", "90s", "15m", "2h", "1d" or "HH:MM:SS" / "MM:SS" → seconds.
+double parse_duration(const std::string& text) {
+    const auto bad = [&] {
+        return InputError("--stop-after", text,
+                          "a duration > 0: SECONDS, Ns, Nm, Nh, Nd or HH:MM:SS");
+    };
+    try {
+        double seconds = 0.0;
+        if (text.find(':') != std::string::npos) {
+            std::size_t start = 0;
+            while (true) {
+                const std::size_t colon = text.find(':', start);
+                const std::string part = text.substr(start, colon - start);
+                std::size_t used = 0;
+                const double v = std::stod(part, &used);
+                if (used != part.size() || v < 0) {
+                    throw bad();
+                }
+                seconds = seconds * 60.0 + v;
+                if (colon == std::string::npos) {
+                    break;
+                }
+                start = colon + 1;
+            }
+        } else {
+            std::size_t used = 0;
+            seconds = std::stod(text, &used);
+            const std::string unit = text.substr(used);
+            const std::map<std::string, double> units = {
+                {"", 1.0}, {"s", 1.0}, {"m", 60.0}, {"h", 3600.0}, {"d", 86400.0}};
+            const auto u = units.find(unit);
+            if (u == units.end()) {
+                throw bad();
+            }
+            seconds *= u->second;
+        }
+        if (!(seconds > 0) || !std::isfinite(seconds)) {
+            throw bad();
+        }
+        return seconds;
+    } catch (const std::logic_error&) {
+        throw bad();
+    }
+}
+
+void print_groups(const Manifest& m, const std::vector<Task>& tasks) {
+    std::printf("manifest %s: campaign '%s', seed %llu, archive %s\n", m.source.c_str(),
+                m.name.c_str(), static_cast<unsigned long long>(m.seed), m.archive.c_str());
+    std::printf("physics profile %s; metrics:", m.profile.c_str());
+    for (const Metric metric : m.metrics) {
+        std::printf(" %s", std::string(to_string(metric)).c_str());
+    }
+    std::printf("\n");
+    std::map<GroupKey, std::uint64_t> groups;
+    for (const Task& t : tasks) {
+        ++groups[group_of(t.coordinates)];
+    }
+    std::printf("%-10s %-10s %8s %14s %9s\n", "method", "radii", "N", "T (K)", "replicas");
+    for (const auto& [g, count] : groups) {
+        std::printf("%-10s %-10s %8u %14s %9llu\n", std::string(to_string(g.method)).c_str(),
+                    std::string(to_string(g.distribution)).c_str(), g.n_monomers,
+                    g.temperature_K > 0 ? format_exact(g.temperature_K).c_str() : "-",
+                    static_cast<unsigned long long>(count));
+    }
+    std::printf("%zu groups, %zu tasks\n", groups.size(), tasks.size());
+}
+
+int run_validate(const CampaignOptions& o) {
+    const Manifest m = load(o.manifest);
+    print_groups(m, expand_tasks(m));
+    return exit_ok;
+}
+
+/// Recomputes the summary from the per-task results of an archive.
+Summary summary_of(const CampaignArchive& a) {
+    Reducer reducer;
+    for (const ArchivedTask& t : a.tasks) {
+        if (!t.result.failed) {
+            reducer.add(task_metrics(t.result, group_of(t.coordinates)));
+        }
+    }
+    return reducer.summarize();
+}
+
+std::vector<Metric> metrics_of(const CampaignArchive& a) {
+    try {
+        return parse_manifest(a.header.manifest_text, a.header.manifest_source).metrics;
+    } catch (const Error&) {
+        return {std::begin(all_metrics), std::end(all_metrics)};
+    }
+}
+
+int run_summary(const CampaignOptions& o) {
+    const CampaignArchive a = read_campaign_archive(o.archive);
+    const Summary s = summary_of(a);
+    if (o.csv) {
+        std::fputs(summary_csv(s).c_str(), stdout);
+    } else if (o.json) {
+        std::printf("%s\n", summary_json(s).c_str());
+    } else {
+        std::size_t failed = 0;
+        for (const ArchivedTask& t : a.tasks) {
+            failed += t.result.failed ? 1 : 0;
+        }
+        std::printf("campaign '%s' (%s): %zu of %llu tasks finished, %zu failed\n\n",
+                    a.header.campaign_name.c_str(), o.archive.c_str(), a.tasks.size(),
+                    static_cast<unsigned long long>(a.header.tasks_total), failed);
+        std::fputs(summary_table(s, metrics_of(a)).c_str(), stdout);
+    }
+    return exit_ok;
+}
+
+double unix_now() {
+    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+        .count();
+}
+
+std::string age_text(double then) {
+    const double age = unix_now() - then;
+    char text[64];
+    if (age < 120) {
+        std::snprintf(text, sizeof text, "%.0f s ago", age);
+    } else if (age < 7200) {
+        std::snprintf(text, sizeof text, "%.0f min ago", age / 60);
+    } else {
+        std::snprintf(text, sizeof text, "%.1f h ago", age / 3600);
+    }
+    return text;
+}
+
+std::string clock_text(double seconds) {
+    const auto total = static_cast<long long>(seconds + 0.5);
+    char text[32];
+    std::snprintf(text, sizeof text, "%02lld:%02lld:%02lld", total / 3600, (total / 60) % 60,
+                  total % 60);
+    return text;
+}
+
+/// The live status if there is one; the state says whether its writer is
+/// still there ("running" from a master not heard of for a minute → "lost").
+std::optional<LiveStatus> read_live(const CampaignPaths& paths) {
+    std::ifstream in(paths.live, std::ios::binary);
+    if (!in) {
+        return std::nullopt;
+    }
+    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    try {
+        LiveStatus live = decode_live_status(bytes);
+        if (live.state == "running" && unix_now() - live.updated_unix > 60.0) {
+            live.state = "not running (no heartbeat since " + age_text(live.updated_unix) + ")";
+        }
+        return live;
+    } catch (const Error&) {
+        return std::nullopt;
+    }
+}
+
+/// Counts from the archive alone (no live status): done and failed per group
+/// against the manifest's task list.
+LiveStatus status_from_archive(const CampaignArchive& a) {
+    LiveStatus s;
+    s.campaign = a.header.campaign_name;
+    s.state = "not running";
+    s.updated_unix = a.updated_unix;
+    std::map<std::uint64_t, const ArchivedTask*> finished;
+    for (const ArchivedTask& t : a.tasks) {
+        finished[t.result.task_id] = &t;
+    }
+    std::map<GroupKey, LiveStatus::Group> groups;
+    try {
+        const Manifest m = parse_manifest(a.header.manifest_text, a.header.manifest_source);
+        for (const Task& t : expand_tasks(m)) {
+            LiveStatus::Group& g = groups[group_of(t.coordinates)];
+            ++g.total;
+            const auto f = finished.find(t.id);
+            if (f != finished.end()) {
+                ++(f->second->result.failed ? g.failed : g.done);
+            }
+        }
+    } catch (const Error&) {
+        for (const ArchivedTask& t : a.tasks) {
+            LiveStatus::Group& g = groups[group_of(t.coordinates)];
+            ++g.total;
+            ++(t.result.failed ? g.failed : g.done);
+        }
+    }
+    for (auto& [key, g] : groups) {
+        g.label = std::string(to_string(key.method)) + "/" +
+                  std::string(to_string(key.distribution)) +
+                  "/N=" + std::to_string(key.n_monomers) +
+                  (key.temperature_K > 0 ? "/T=" + format_exact(key.temperature_K) + "K" : "");
+        g.pending = g.total - g.done - g.failed;
+        s.total += g.total;
+        s.done += g.done;
+        s.failed += g.failed;
+        s.pending += g.pending;
+        s.groups.push_back(g);
+    }
+    for (const ArchivedTask& t : a.tasks) {
+        if (t.result.failed) {
+            s.failures.push_back(task_id_text(t.result.task_id) + ": " + t.result.failure_reason);
+        }
+    }
+    return s;
+}
+
+void print_status(const std::string& archive, const CampaignArchive& a, const LiveStatus& s,
+                  const Summary& summary) {
+    std::printf("campaign '%s' — %s (archive updated %s)\n", s.campaign.c_str(), archive.c_str(),
+                age_text(a.updated_unix).c_str());
+    if (s.host.empty()) {
+        std::printf("state: %s\n", s.state.c_str());
+    } else {
+        std::printf("state: %s (master pid %ld on %s, %d rank(s), last update %s)\n",
+                    s.state.c_str(), s.pid, s.host.c_str(), s.ranks,
+                    age_text(s.updated_unix).c_str());
+    }
+    std::printf("tasks: %llu done, %llu failed, %llu running, %llu pending, of %llu",
+                static_cast<unsigned long long>(s.done), static_cast<unsigned long long>(s.failed),
+                static_cast<unsigned long long>(s.running),
+                static_cast<unsigned long long>(s.pending),
+                static_cast<unsigned long long>(s.total));
+    if (s.throughput_per_hour > 0) {
+        std::printf("; %.3g tasks/h", s.throughput_per_hour);
+    }
+    if (s.eta_s && s.state == "running") {
+        std::printf("; ~%s left", clock_text(*s.eta_s).c_str());
+    }
+    std::printf("\n\n%-40s %6s %6s %6s %8s %8s\n", "group", "total", "done", "failed", "running",
+                "pending");
+    for (const LiveStatus::Group& g : s.groups) {
+        std::printf(
+            "%-40s %6llu %6llu %6llu %8llu %8llu\n", g.label.c_str(),
+            static_cast<unsigned long long>(g.total), static_cast<unsigned long long>(g.done),
+            static_cast<unsigned long long>(g.failed), static_cast<unsigned long long>(g.running),
+            static_cast<unsigned long long>(g.pending));
+    }
+    if (!s.workers.empty()) {
+        std::printf("\nworkers:\n");
+        for (const LiveStatus::Worker& w : s.workers) {
+            if (w.busy) {
+                std::printf("  rank %d: task %s (%s, replica %u), collision %u/%u, %s; heartbeat "
+                            "%s\n",
+                            w.rank, w.task.c_str(), w.group.c_str(), w.replica, w.collision,
+                            w.collisions_total, w.phase.c_str(),
+                            age_text(w.heartbeat_unix).c_str());
+            } else {
+                std::printf("  rank %d: idle; heartbeat %s\n", w.rank,
+                            age_text(w.heartbeat_unix).c_str());
+            }
+        }
+    }
+    if (!s.failures.empty()) {
+        std::printf("\nfailures:\n");
+        for (const std::string& f : s.failures) {
+            std::printf("  %s\n", f.c_str());
+        }
+    }
+    std::printf("\ncurrent summary (%llu tasks):\n%s",
+                static_cast<unsigned long long>(summary.tasks),
+                summary_table(summary, metrics_of(a)).c_str());
+}
+
+int run_status(const CampaignOptions& o) {
+    const CampaignPaths paths = CampaignPaths::of(o.archive);
+    while (true) {
+        const CampaignArchive a = read_campaign_archive(o.archive);
+        const Summary summary = summary_of(a);
+        LiveStatus s = status_from_archive(a);
+        if (const std::optional<LiveStatus> live = read_live(paths)) {
+            const std::vector<std::string> failures = s.failures;
+            s = *live;
+            s.failures = failures.size() > s.failures.size() ? failures : s.failures;
+        }
+        if (o.json) {
+            std::string live = to_json(s);
+            live.pop_back(); // reopen the object to add the archive and summary
+            std::printf("%s,\"archive\":%s,\"archive_updated_unix\":%s,\"summary\":%s}\n",
+                        live.c_str(), json_quote(o.archive).c_str(),
+                        format_exact(a.updated_unix).c_str(), summary_json(summary).c_str());
+        } else {
+            if (o.watch_s > 0 && ::isatty(STDOUT_FILENO) != 0) {
+                std::printf("\033[H\033[2J");
+            }
+            print_status(o.archive, a, s, summary);
+        }
+        std::fflush(stdout);
+        if (o.watch_s <= 0 || stop_signal.load()) {
+            return exit_ok;
+        }
+        const bool finished = s.state == "complete" || s.state == "stopped";
+        if (finished) {
+            return exit_ok;
+        }
+        for (int i = 0; i < static_cast<int>(o.watch_s * 10) && !stop_signal.load(); ++i) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+        if (!o.json) {
+            std::printf("\n");
+        }
+    }
+}
+
+int run_run(const CampaignOptions& o) {
+    std::unique_ptr<Comm> comm;
+    if (launched_by_mpi()) {
+        comm = mpi_comm();
+        if (!comm) {
+            std::fprintf(stderr, "dustgrow campaign run: started by an MPI launcher, but this "
+                                 "dustgrow was built without MPI (DUSTGROW_ENABLE_MPI)\n");
+            return exit_bad_input;
+        }
+    } else {
+        comm = single_process_comm();
+    }
+    const int rank = comm->rank();
+    const auto fail = [&](int status, const std::string& message) {
+        if (rank == 0 || comm->size() == 1) {
+            std::fprintf(stderr, "dustgrow campaign run: %s\n", message.c_str());
+        }
+        return status;
+    };
+    Manifest manifest;
+    CampaignRunOptions options;
+    try {
+        manifest = load(o.manifest);
+        if (o.threads < 1) {
+            throw InputError("--threads", std::to_string(o.threads), "[1, inf)");
+        }
+        if (!(o.checkpoint_s >= 0)) {
+            throw InputError("--checkpoint-s", format_exact(o.checkpoint_s), ">= 0");
+        }
+        if (!(o.archive_interval_s >= 0)) {
+            throw InputError("--archive-interval-s", format_exact(o.archive_interval_s), ">= 0");
+        }
+        if (!o.stop_after.empty()) {
+            options.stop_after_s = parse_duration(o.stop_after);
+        }
+    } catch (const ManifestError& e) {
+        return fail(exit_bad_input, e.what());
+    } catch (const InputError& e) {
+        return fail(exit_bad_input, e.parameter() + " = " + e.value() +
+                                        " is outside the allowed range " + e.allowed());
+    }
+    options.archive = o.archive;
+    options.threads = o.threads;
+    options.checkpoint_interval_s = o.checkpoint_s;
+    options.archive_interval_s = o.archive_interval_s;
+    options.stop_signal = &stop_signal;
+    options.terminal = rank == 0 && ::isatty(STDERR_FILENO) != 0;
+    std::signal(SIGINT, request_campaign_stop);
+    std::signal(SIGTERM, request_campaign_stop);
+    std::signal(SIGUSR1, request_campaign_stop);
+
+    CampaignRunResult result;
+    try {
+        result = run_campaign(manifest, options, *comm);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "dustgrow campaign run (rank %d): %s\n", rank, e.what());
+        if (comm->size() > 1) {
+            abort_all(exit_failure);
+        }
+        return exit_failure;
+    }
+    if (result.outcome == CampaignOutcome::refused) {
+        return fail(exit_bad_input, result.message);
+    }
+    if (rank != 0) {
+        return result.outcome == CampaignOutcome::stopped ? exit_stopped : exit_ok;
+    }
+    if (result.outcome == CampaignOutcome::stopped) {
+        std::fprintf(stderr,
+                     "dustgrow campaign run: stopped with %llu of %llu tasks finished (%llu this "
+                     "run); run the same command to resume\n",
+                     static_cast<unsigned long long>(result.tasks_done + result.tasks_failed),
+                     static_cast<unsigned long long>(result.tasks_total),
+                     static_cast<unsigned long long>(result.tasks_run_now));
+        return exit_stopped;
+    }
+    std::printf("campaign '%s' complete: %llu tasks (%llu run now), %llu failed; archive %s\n\n",
+                manifest.name.c_str(), static_cast<unsigned long long>(result.tasks_total),
+                static_cast<unsigned long long>(result.tasks_run_now),
+                static_cast<unsigned long long>(result.tasks_failed), result.archive.c_str());
+    std::fputs(summary_table(result.summary, manifest.metrics).c_str(), stdout);
+    return exit_ok;
+}
+
+int reporting(const std::string& name, const std::function<int()>& body) {
+    try {
+        return body();
+    } catch (const ManifestError& e) {
+        std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+        return exit_bad_input;
+    } catch (const ArchiveError& e) {
+        std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+        return exit_bad_input;
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "%s: %s = %s is outside the allowed range %s\n", name.c_str(),
+                     e.parameter().c_str(), e.value().c_str(), e.allowed().c_str());
+        return exit_bad_input;
+    } catch (const Error& e) {
+        std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+        return exit_failure;
+    }
+}
+
+} // namespace
+
+CommandAction add_campaign_command(CLI::App& app) {
+    auto options = std::make_shared<CampaignOptions>();
+    CampaignOptions& o = *options;
+    CLI::App* cmd = app.add_subcommand(
+        "campaign", "Whole parameter campaigns: a manifest of (method, distribution, T, N, "
+                    "replica) tasks run across MPI ranks into one crash-safe HDF5 archive");
+    cmd->require_subcommand(1);
+
+    CLI::App* validate =
+        cmd->add_subcommand("validate", "Check a manifest and print its groups and task count");
+    validate->add_option("manifest", o.manifest,
+                         "manifest (TOML); default: the embedded demo manifest");
+
+    CLI::App* run = cmd->add_subcommand(
+        "run", "Run or resume a campaign (under mpirun -np P for any P, or alone); exit status 3 "
+               "when stopped by a signal or --stop-after (run the same command to resume)");
+    run->add_option("manifest", o.manifest, "manifest (TOML); default: the embedded demo manifest");
+    run->add_option("--archive", o.archive, "archive file (default: the manifest's)");
+    run->add_option("--threads", o.threads,
+                    "OpenMP threads per worker (results do not depend "
+                    "on it)")
+        ->capture_default_str();
+    run->add_option("--checkpoint-s", o.checkpoint_s,
+                    "send a worker's checkpoint after a collision once this many seconds have "
+                    "passed since its last one (0: after every collision)")
+        ->capture_default_str();
+    run->add_option("--stop-after", o.stop_after,
+                    "stop cleanly (resumable, exit status 3) after this long: SECONDS, 90s, "
+                    "15m, 2h or HH:MM:SS");
+    run->add_option("--archive-interval-s", o.archive_interval_s,
+                    "least time between rewrites of the archive (finished tasks are durable in "
+                    "the ledger at once)")
+        ->capture_default_str();
+
+    CLI::App* summary = cmd->add_subcommand(
+        "summary", "Ensemble statistics of an archive, recomputed from its per-task results");
+    summary->add_option("archive", o.archive, "campaign archive")->required();
+    summary->add_flag("--csv", o.csv, "CSV (one table: groups, slopes, ratios)");
+    summary->add_flag("--json", o.json, "JSON");
+
+    CLI::App* status = cmd->add_subcommand(
+        "status", "Progress of a campaign (safe while it runs): tasks per group, workers, "
+                  "failures, throughput, the current summary");
+    status->add_option("archive", o.archive, "campaign archive")->required();
+    status->add_flag("--json", o.json, "JSON");
+    status->add_option("--watch", o.watch_s, "refresh every this many seconds until it ends")
+        ->expected(0, 1)
+        ->default_str("5");
+
+    return [options, cmd, validate, run, summary, status]() -> int {
+        if (!cmd->parsed()) {
+            return -1;
+        }
+        CampaignOptions& opts = *options;
+        if (validate->parsed()) {
+            return reporting("dustgrow campaign validate", [&] { return run_validate(opts); });
+        }
+        if (run->parsed()) {
+            return reporting("dustgrow campaign run", [&] { return run_run(opts); });
+        }
+        if (summary->parsed()) {
+            if (opts.csv && opts.json) {
+                std::fprintf(stderr, "dustgrow campaign summary: give --csv or --json, not both\n");
+                return exit_bad_input;
+            }
+            return reporting("dustgrow campaign summary", [&] { return run_summary(opts); });
+        }
+        if (status->parsed()) {
+            if (status->count("--watch") > 0 && opts.watch_s <= 0) {
+                opts.watch_s = 5.0;
+            }
+            std::signal(SIGINT, request_campaign_stop);
+            return reporting("dustgrow campaign status", [&] { return run_status(opts); });
+        }
+        return exit_bad_input;
+    };
+}
+
+} // namespace dustgrow::app
