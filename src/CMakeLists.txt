@@ -99,12 +99,22 @@ if(DUSTGROW_HAVE_CUDA)
         "${PROJECT_SOURCE_DIR}/include")
 endif()
 
+# The sbatch template, compiled in (slurm/campaign.sbatch.in).
+file(READ "${PROJECT_SOURCE_DIR}/slurm/campaign.sbatch.in" DUSTGROW_SBATCH_TEMPLATE)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+    "${PROJECT_SOURCE_DIR}/slurm/campaign.sbatch.in")
+configure_file(app/sbatch_template.cpp.in "${PROJECT_BINARY_DIR}/generated/sbatch_template.cpp"
+    @ONLY)
+
 add_executable(dustgrow
     app/main.cpp
     app/command_support.cpp
     app/collide_command.cpp
     app/grow_command.cpp
     app/measure_command.cpp
-    app/campaign_command.cpp)
+    app/campaign_command.cpp
+    app/slurm_support.cpp
+    "${PROJECT_BINARY_DIR}/generated/sbatch_template.cpp")
+target_include_directories(dustgrow PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/app")
 target_link_libraries(dustgrow PRIVATE dustgrow_campaign dustgrow_archive dustgrow_metrics CLI11::CLI11
     spdlog::spdlog)

@@ -51,3 +51,12 @@ if(DUSTGROW_HAVE_MPI)
     target_compile_definitions(integration_campaign PRIVATE
         "DUSTGROW_MPIEXEC=\"${MPIEXEC_EXECUTABLE}\"")
 endif()
+
+# SLURM on a real local cluster (label slurm): skipped, with the reason on its
+# last line (also written to slurm-test-result.txt, which tools/test prints),
+# where the daemons cannot start.
+add_test(NAME Slurm.SubmitPreemptRequeueResume
+    COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh" "$<TARGET_FILE:dustgrow>"
+        "${CMAKE_CURRENT_BINARY_DIR}/slurm-test-result.txt")
+set_tests_properties(Slurm.SubmitPreemptRequeueResume PROPERTIES
+    LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `dustgrow campaign`: validate, run, summary, status (campaign.md).
 #include "commands.hpp"
+#include "slurm_support.hpp"
 
 #include "dustgrow/archive/campaign_archive.hpp"
 #include "dustgrow/campaign/comm.hpp"
@@ -15,10 +16,12 @@
 #include <csignal>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <thread>
 #include <unistd.h>
@@ -45,7 +48,25 @@ struct CampaignOptions {
     bool csv = false;
     bool json = false;
     double watch_s = 0.0;
+    std::string other_archive;
+    SubmitOptions submit;
+    bool dry_run = false;
 };
+
+std::string jobs_path(const std::string& archive) {
+    return archive + ".slurm-jobs";
+}
+
+std::vector<std::string> recorded_jobs(const std::string& archive) {
+    std::vector<std::string> ids;
+    std::ifstream in(jobs_path(archive));
+    for (std::string line; std::getline(in, line);) {
+        if (!line.empty()) {
+            ids.push_back(line);
+        }
+    }
+    return ids;
+}
 
 Manifest load(const std::string& path) {
     return path.empty() ? default_manifest() : load_manifest(path);
@@ -124,11 +145,23 @@ int run_validate(const CampaignOptions& o) {
     return exit_ok;
 }
 
-/// Recomputes the summary from the per-task results of an archive.
+/// Recomputes the summary from the per-task results of an archive (the tasks
+/// of its manifest; results of tasks since removed from it stay outside).
 Summary summary_of(const CampaignArchive& a) {
+    std::set<std::uint64_t> ids;
+    try {
+        for (const Task& t :
+             expand_tasks(parse_manifest(a.header.manifest_text, a.header.manifest_source))) {
+            ids.insert(t.id);
+        }
+    } catch (const Error&) {
+        for (const ArchivedTask& t : a.tasks) {
+            ids.insert(t.result.task_id);
+        }
+    }
     Reducer reducer;
     for (const ArchivedTask& t : a.tasks) {
-        if (!t.result.failed) {
+        if (!t.result.failed && ids.count(t.result.task_id) > 0) {
             reducer.add(task_metrics(t.result, group_of(t.coordinates)));
         }
     }
@@ -325,17 +358,50 @@ int run_status(const CampaignOptions& o) {
             s = *live;
             s.failures = failures.size() > s.failures.size() ? failures : s.failures;
         }
+        const std::vector<std::string> ids = recorded_jobs(o.archive);
+        std::string unreachable;
+        const std::vector<SlurmJob> jobs =
+            ids.empty() ? std::vector<SlurmJob>{} : slurm_job_states(ids, unreachable);
         if (o.json) {
             std::string live = to_json(s);
-            live.pop_back(); // reopen the object to add the archive and summary
-            std::printf("%s,\"archive\":%s,\"archive_updated_unix\":%s,\"summary\":%s}\n",
+            live.pop_back(); // reopen the object to add the archive, SLURM and summary
+            std::string slurm = "null";
+            if (!ids.empty()) {
+                std::string list = "[";
+                for (std::size_t i = 0; i < jobs.size(); ++i) {
+                    JsonObject j;
+                    j.string("id", jobs[i].id).string("state", jobs[i].state);
+                    j.string("detail", jobs[i].detail);
+                    list += (i ? "," : "") + j.str();
+                }
+                JsonObject sl;
+                sl.boolean("reachable", unreachable.empty());
+                sl.optional_string("why_not", unreachable);
+                sl.raw("jobs", list + "]");
+                slurm = sl.str();
+            }
+            std::printf("%s,\"archive\":%s,\"archive_updated_unix\":%s,\"slurm\":%s,"
+                        "\"summary\":%s}\n",
                         live.c_str(), json_quote(o.archive).c_str(),
-                        format_exact(a.updated_unix).c_str(), summary_json(summary).c_str());
+                        format_exact(a.updated_unix).c_str(), slurm.c_str(),
+                        summary_json(summary).c_str());
         } else {
             if (o.watch_s > 0 && ::isatty(STDOUT_FILENO) != 0) {
                 std::printf("\033[H\033[2J");
             }
             print_status(o.archive, a, s, summary);
+            if (!ids.empty()) {
+                if (!unreachable.empty()) {
+                    std::printf("\nSLURM jobs %s...: %s\n", ids.front().c_str(),
+                                unreachable.c_str());
+                } else {
+                    std::printf("\nSLURM jobs:\n");
+                    for (const SlurmJob& j : jobs) {
+                        std::printf("  %s  %-12s %s\n", j.id.c_str(), j.state.c_str(),
+                                    j.detail.c_str());
+                    }
+                }
+            }
         }
         std::fflush(stdout);
         if (o.watch_s <= 0 || stop_signal.load()) {
@@ -355,6 +421,10 @@ int run_status(const CampaignOptions& o) {
 }
 
 int run_run(const CampaignOptions& o) {
+    // First of all: a signal that comes while MPI starts must not kill us.
+    std::signal(SIGINT, request_campaign_stop);
+    std::signal(SIGTERM, request_campaign_stop);
+    std::signal(SIGUSR1, request_campaign_stop);
     std::unique_ptr<Comm> comm;
     if (launched_by_mpi()) {
         comm = mpi_comm();
@@ -401,9 +471,6 @@ int run_run(const CampaignOptions& o) {
     options.archive_interval_s = o.archive_interval_s;
     options.stop_signal = &stop_signal;
     options.terminal = rank == 0 && ::isatty(STDERR_FILENO) != 0;
-    std::signal(SIGINT, request_campaign_stop);
-    std::signal(SIGTERM, request_campaign_stop);
-    std::signal(SIGUSR1, request_campaign_stop);
 
     CampaignRunResult result;
     try {
@@ -436,6 +503,128 @@ int run_run(const CampaignOptions& o) {
                 static_cast<unsigned long long>(result.tasks_failed), result.archive.c_str());
     std::fputs(summary_table(result.summary, manifest.metrics).c_str(), stdout);
     return exit_ok;
+}
+
+int run_submit(CampaignOptions& o) {
+    SubmitOptions& x = o.submit;
+    const Manifest manifest = load(o.manifest);
+    expand_tasks(manifest); // the whole manifest is checked before anything is submitted
+    for (const auto& [name, value] :
+         {std::pair<const char*, std::uint32_t>{"--nodes", x.nodes},
+          {"--ntasks-per-node", x.ntasks_per_node},
+          {"--cpus-per-task", x.cpus_per_task},
+          {"--chain", x.chain}}) {
+        if (value < 1) {
+            throw InputError(name, std::to_string(value), "[1, inf)");
+        }
+    }
+    parse_walltime(x.time);
+    x.campaign_name = manifest.name;
+    x.manifest = o.manifest.empty() ? "" : std::filesystem::absolute(o.manifest).string();
+    x.archive = std::filesystem::absolute(o.archive.empty() ? manifest.archive : o.archive);
+    x.workdir = std::filesystem::current_path();
+    x.dustgrow = std::filesystem::read_symlink("/proc/self/exe");
+    if (o.dry_run) {
+        std::fputs(render_sbatch(x).c_str(), stdout);
+        return exit_ok;
+    }
+    const std::string script = x.archive + ".sbatch";
+    const std::vector<std::string> ids = submit_jobs(x, script);
+    {
+        std::ofstream record(jobs_path(x.archive), std::ios::app);
+        for (const std::string& id : ids) {
+            record << id << "\n";
+        }
+    }
+    std::printf("submitted %s (campaign '%s', archive %s) as job", script.c_str(),
+                manifest.name.c_str(), x.archive.c_str());
+    std::printf(ids.size() > 1 ? "s" : "");
+    for (const std::string& id : ids) {
+        std::printf(" %s", id.c_str());
+    }
+    std::printf("%s\n", ids.size() > 1 ? " (chained with --dependency=afterany)" : "");
+    std::printf("follow it with: dustgrow campaign status %s --watch\n", x.archive.c_str());
+    return exit_ok;
+}
+
+/// The first difference between two tasks' results, or empty (run facts,
+/// such as wall times and retries, are not compared).
+std::string result_difference(const ArchivedTask& x, const ArchivedTask& y) {
+    const TaskResult& a = x.result;
+    const TaskResult& b = y.result;
+    if (x.parameters_text != y.parameters_text || x.seed != y.seed) {
+        return "parameters or seed";
+    }
+    if (a.failed != b.failed || a.failure_reason != b.failure_reason) {
+        return "status (" + std::string(a.failed ? "failed" : "complete") + " vs " +
+               (b.failed ? "failed" : "complete") + ")";
+    }
+    if (a.positions_cm != b.positions_cm) {
+        return "positions_cm";
+    }
+    if (a.radii_cm != b.radii_cm) {
+        return "radii_cm";
+    }
+    if (a.collisions != b.collisions || a.misses != b.misses || a.ejections != b.ejections ||
+        a.dt_retries != b.dt_retries || a.steps != b.steps) {
+        return "growth statistics";
+    }
+    if (a.metrics.size() != b.metrics.size()) {
+        return "the metrics computed";
+    }
+    for (std::size_t i = 0; i < a.metrics.size(); ++i) {
+        if (a.metrics[i].metric != b.metrics[i].metric || a.metrics[i].value != b.metrics[i].value ||
+            a.metrics[i].radius_cm != b.metrics[i].radius_cm) {
+            return std::string("metric ") + std::string(to_string(a.metrics[i].metric));
+        }
+    }
+    if (a.trajectory.size() != b.trajectory.size()) {
+        return "trajectory";
+    }
+    for (std::size_t i = 0; i < a.trajectory.size(); ++i) {
+        if (a.trajectory[i].positions_cm != b.trajectory[i].positions_cm) {
+            return "trajectory after collision " + std::to_string(a.trajectory[i].collision);
+        }
+    }
+    return {};
+}
+
+int run_diff(const CampaignOptions& o) {
+    const CampaignArchive a = read_campaign_archive(o.archive);
+    const CampaignArchive b = read_campaign_archive(o.other_archive);
+    std::map<std::uint64_t, const ArchivedTask*> in_b;
+    for (const ArchivedTask& t : b.tasks) {
+        in_b[t.result.task_id] = &t;
+    }
+    std::vector<std::string> differences;
+    std::size_t same = 0;
+    for (const ArchivedTask& t : a.tasks) {
+        const auto other = in_b.find(t.result.task_id);
+        if (other == in_b.end()) {
+            differences.push_back("task " + task_id_text(t.result.task_id) + " only in " +
+                                  o.archive);
+            continue;
+        }
+        if (std::string d = result_difference(t, *other->second); !d.empty()) {
+            differences.push_back("task " + task_id_text(t.result.task_id) + ": " + d + " differ");
+        } else {
+            ++same;
+        }
+        in_b.erase(other);
+    }
+    for (const auto& [id, t] : in_b) {
+        differences.push_back("task " + task_id_text(id) + " only in " + o.other_archive);
+    }
+    if (differences.empty()) {
+        std::printf("identical: %zu tasks, bit for bit (positions, radii, statistics, metrics)\n",
+                    same);
+        return exit_ok;
+    }
+    std::printf("%zu tasks identical, %zu differences:\n", same, differences.size());
+    for (std::size_t i = 0; i < differences.size() && i < 20; ++i) {
+        std::printf("  %s\n", differences[i].c_str());
+    }
+    return exit_failure;
 }
 
 int reporting(const std::string& name, const std::function<int()>& body) {
@@ -493,11 +682,42 @@ CommandAction add_campaign_command(CLI::App& app) {
                     "the ledger at once)")
         ->capture_default_str();
 
+    CLI::App* submit = cmd->add_subcommand(
+        "submit", "Render slurm/campaign.sbatch.in for this campaign and submit it with sbatch "
+                  "(requeueable, signalled 300 s before the walltime, launched with srun)");
+    submit->add_option("manifest", o.manifest,
+                       "manifest (TOML); default: the embedded demo manifest");
+    submit->add_option("--archive", o.archive, "archive file (default: the manifest's)");
+    submit->add_option("--nodes", o.submit.nodes, "nodes per job")->capture_default_str();
+    submit->add_option("--ntasks-per-node", o.submit.ntasks_per_node,
+                       "MPI ranks per node (rank 0 master, rank 1 reducer, the rest workers)")
+        ->capture_default_str();
+    submit->add_option("--cpus-per-task", o.submit.cpus_per_task,
+                       "cores per rank = OpenMP threads per worker")
+        ->capture_default_str();
+    submit->add_option("--time", o.submit.time, "walltime per job, HH:MM:SS")
+        ->capture_default_str();
+    submit->add_option("--partition", o.submit.partition, "SLURM partition");
+    submit->add_option("--account", o.submit.account, "SLURM account");
+    submit->add_option("--qos", o.submit.qos, "SLURM QOS");
+    submit->add_option("--chain", o.submit.chain,
+                       "submit J jobs, each after the previous one ends (afterany)")
+        ->capture_default_str();
+    submit->add_option("--mpi", o.submit.mpi, "srun --mpi plugin (pmix for Open MPI)")
+        ->capture_default_str();
+    submit->add_flag("--dry-run", o.dry_run, "print the job script; submit nothing");
+
     CLI::App* summary = cmd->add_subcommand(
         "summary", "Ensemble statistics of an archive, recomputed from its per-task results");
     summary->add_option("archive", o.archive, "campaign archive")->required();
     summary->add_flag("--csv", o.csv, "CSV (one table: groups, slopes, ratios)");
     summary->add_flag("--json", o.json, "JSON");
+
+    CLI::App* diff = cmd->add_subcommand(
+        "diff", "Compare two archives' per-task results bit for bit (exit status 1 when they "
+                "differ); wall times and retries are not compared");
+    diff->add_option("archive", o.archive, "campaign archive")->required();
+    diff->add_option("other", o.other_archive, "another campaign archive")->required();
 
     CLI::App* status = cmd->add_subcommand(
         "status", "Progress of a campaign (safe while it runs): tasks per group, workers, "
@@ -508,7 +728,7 @@ CommandAction add_campaign_command(CLI::App& app) {
         ->expected(0, 1)
         ->default_str("5");
 
-    return [options, cmd, validate, run, summary, status]() -> int {
+    return [options, cmd, validate, run, submit, summary, diff, status]() -> int {
         if (!cmd->parsed()) {
             return -1;
         }
@@ -519,12 +739,18 @@ CommandAction add_campaign_command(CLI::App& app) {
         if (run->parsed()) {
             return reporting("dustgrow campaign run", [&] { return run_run(opts); });
         }
+        if (submit->parsed()) {
+            return reporting("dustgrow campaign submit", [&] { return run_submit(opts); });
+        }
         if (summary->parsed()) {
             if (opts.csv && opts.json) {
                 std::fprintf(stderr, "dustgrow campaign summary: give --csv or --json, not both\n");
                 return exit_bad_input;
             }
             return reporting("dustgrow campaign summary", [&] { return run_summary(opts); });
+        }
+        if (diff->parsed()) {
+            return reporting("dustgrow campaign diff", [&] { return run_diff(opts); });
         }
         if (status->parsed()) {
             if (status->count("--watch") > 0 && opts.watch_s <= 0) {

@@ -61,6 +61,20 @@ void write_task(const hdf5::File& f, const ArchivedTask& t) {
                             "mass");
         hdf5::write_doubles(f, g + "/radii_cm", r.radii_cm, {n}, "cm", "monomer radii");
     }
+    if (!r.trajectory.empty()) {
+        hdf5::create_group(f, g + "/trajectory");
+        for (const campaign::Snapshot& frame : r.trajectory) {
+            char name[32];
+            std::snprintf(name, sizeof name, "/collision_%06u", frame.collision);
+            const std::string k = g + "/trajectory" + name;
+            hdf5::create_group(f, k);
+            const hsize_t count = frame.radii_cm.size();
+            hdf5::write_doubles(f, k + "/positions_cm", frame.positions_cm, {count, 3}, "cm",
+                                "monomer centres after this collision");
+            hdf5::write_doubles(f, k + "/radii_cm", frame.radii_cm, {count}, "cm",
+                                "monomer radii");
+        }
+    }
     const std::string m = g + "/metrics";
     hdf5::create_group(f, m);
     hdf5::set_attribute(f, m, "description",
@@ -85,8 +99,12 @@ void write_summary(const hdf5::File& f, const Summary& s) {
                                     "metric (campaign.md §6); csv and json hold slopes and "
                                     "ratios too"));
     hdf5::set_attribute(f, "/summary", "tasks", s.tasks);
-    hdf5::set_attribute(f, "/summary", "csv", campaign::summary_csv(s));
-    hdf5::set_attribute(f, "/summary", "json", campaign::summary_json(s));
+    // Datasets, not attributes: a paper-sized summary exceeds HDF5's 64 KiB
+    // limit for compact attributes.
+    hdf5::write_strings(f, "/summary/csv", {campaign::summary_csv(s)},
+                        "the summary as CSV (dustgrow campaign summary --csv)");
+    hdf5::write_strings(f, "/summary/json", {campaign::summary_json(s)},
+                        "the summary as JSON (dustgrow campaign summary --json)");
     std::vector<std::string> method, distribution, metric;
     std::vector<double> n_monomers, temperature, n, n_undefined, mean, sd, se;
     for (const campaign::GroupStatistic& g : s.groups) {
@@ -252,6 +270,17 @@ CampaignArchive read_campaign_archive(const std::string& path) {
         if (hdf5::exists(f, g + "/radii_cm")) {
             r.positions_cm = hdf5::read_doubles(f, g + "/positions_cm");
             r.radii_cm = hdf5::read_doubles(f, g + "/radii_cm");
+        }
+        for (std::uint32_t k = 0; k <= r.collisions; ++k) {
+            char frame_name[32];
+            std::snprintf(frame_name, sizeof frame_name, "/trajectory/collision_%06u", k);
+            if (hdf5::exists(f, g + frame_name)) {
+                campaign::Snapshot frame;
+                frame.collision = k;
+                frame.positions_cm = hdf5::read_doubles(f, g + frame_name + "/positions_cm");
+                frame.radii_cm = hdf5::read_doubles(f, g + frame_name + "/radii_cm");
+                r.trajectory.push_back(std::move(frame));
+            }
         }
         const std::string m = g + "/metrics";
         for (const Metric metric : all_metrics) {

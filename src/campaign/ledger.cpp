@@ -10,6 +10,7 @@
 #include <fcntl.h>
 #include <fstream>
 #include <iterator>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <utility>
@@ -37,8 +38,22 @@ std::uint64_t checksum(std::uint8_t type, std::string_view payload) {
     throw Error(path + ": " + what);
 }
 
+/// Per task while replaying: an attempt in flight, and whether it made
+/// checkpoint progress.
+struct Flight {
+    bool flying = false;
+    bool progressed = false;
+};
+
+void end_unclean(LedgerState& state, std::uint64_t id, Flight& f) {
+    if (f.flying) {
+        ++(f.progressed ? state.interruptions[id] : state.crashes[id]);
+    }
+    f = {};
+}
+
 void apply(LedgerState& state, LedgerRecord type, const std::string& payload,
-           std::map<std::uint64_t, bool>& in_flight) {
+           std::map<std::uint64_t, Flight>& in_flight) {
     ByteReader in(payload);
     switch (type) {
     case LedgerRecord::open:
@@ -49,30 +64,28 @@ void apply(LedgerState& state, LedgerRecord type, const std::string& payload,
         state.last_manifest_text = in.str();
         state.last_manifest_source = in.str();
         ++state.runs;
-        // A new run: whatever was in flight in the previous one crashed.
-        for (auto& [id, flying] : in_flight) {
-            if (flying) {
-                ++state.crashes[id];
-                flying = false;
-            }
+        // A new run: whatever was in flight in the previous one ended uncleanly.
+        for (auto& [id, flight] : in_flight) {
+            end_unclean(state, id, flight);
         }
         break;
     case LedgerRecord::started: {
         const std::uint64_t id = in.u64();
-        if (in_flight[id]) {
-            ++state.crashes[id];
-        }
-        in_flight[id] = true;
+        end_unclean(state, id, in_flight[id]);
+        in_flight[id].flying = true;
         ++state.starts[id];
         break;
     }
     case LedgerRecord::stopped:
-        in_flight[in.u64()] = false;
+        in_flight[in.u64()] = {};
+        break;
+    case LedgerRecord::progress:
+        in_flight[in.u64()].progressed = true;
         break;
     case LedgerRecord::finished: {
         TaskRecord record = decode_task_record(in);
         const std::uint64_t id = record.result.task_id;
-        in_flight[id] = false;
+        in_flight[id] = {};
         state.results[id] = std::move(record);
         ++state.finished_records;
         break;
@@ -91,7 +104,7 @@ std::size_t replay(const std::string& path, const std::string& bytes, LedgerStat
         }
         fail(path, "not a dustgrow campaign ledger (no DGLEDG01 header)");
     }
-    std::map<std::uint64_t, bool> in_flight;
+    std::map<std::uint64_t, Flight> in_flight;
     std::size_t offset = magic_size;
     while (offset < bytes.size()) {
         if (bytes.size() - offset < record_overhead) {
@@ -123,12 +136,21 @@ std::size_t replay(const std::string& path, const std::string& bytes, LedgerStat
         ++state.records;
         offset = end;
     }
-    for (const auto& [id, flying] : in_flight) {
-        if (flying) {
-            ++state.crashes[id];
-        }
+    for (auto& [id, flight] : in_flight) {
+        end_unclean(state, id, flight);
     }
     return offset;
+}
+
+std::string record_bytes(LedgerRecord type, const std::string& payload) {
+    const auto code = static_cast<std::uint8_t>(type);
+    const auto size = static_cast<std::uint32_t>(payload.size());
+    std::string record(reinterpret_cast<const char*>(&size), 4);
+    record.push_back(static_cast<char>(code));
+    record.append(payload);
+    const std::uint64_t sum = checksum(code, payload);
+    record.append(reinterpret_cast<const char*>(&sum), 8);
+    return record;
 }
 
 std::string read_all(const std::string& path) {
@@ -167,42 +189,41 @@ LedgerState Ledger::read(const std::string& path) {
 
 Ledger Ledger::open(const std::string& path, const std::string& physics_text,
                     const std::string& campaign_name) {
-    struct stat info {};
-    const bool exists = ::stat(path.c_str(), &info) == 0;
-    LedgerState state;
-    std::size_t good = 0;
-    std::size_t size = 0;
-    if (exists) {
-        const std::string bytes = read_all(path);
-        size = bytes.size();
-        good = replay(path, bytes, state);
-    }
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (fd < 0) {
         fail(path, std::string("cannot open the ledger for writing: ") + std::strerror(errno));
     }
-    if (good != size) {
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        ::close(fd);
+        fail(path, "the ledger is in use by another dustgrow process on this machine");
+    }
+    LedgerState state;
+    const std::string bytes = read_all(path);
+    std::size_t good = replay(path, bytes, state);
+    if (good > 0 && state.physics_text.empty() && state.campaign_name.empty() &&
+        state.records <= 1) {
+        good = 0; // torn while being created: no complete open record yet
+        state = {};
+    }
+    if (good != bytes.size()) {
         if (::ftruncate(fd, static_cast<off_t>(good)) != 0 || ::fsync(fd) != 0) {
             ::close(fd);
             fail(path, std::string("cannot cut the torn tail: ") + std::strerror(errno));
         }
-        state.repaired_bytes = size - good;
-    }
-    if (::lseek(fd, static_cast<off_t>(good), SEEK_SET) < 0) {
-        ::close(fd);
-        fail(path, std::string("lseek failed: ") + std::strerror(errno));
+        state.repaired_bytes = bytes.size() - good;
     }
     Ledger ledger(path, fd, std::move(state));
-    if (good < magic_size) {
-        write_all(fd, path, std::string(magic, magic_size));
+    if (good == 0) {
+        // Header and open record in one write, then the directory entry.
         ByteWriter out;
         out.str(physics_text);
         out.str(campaign_name);
         out.f64(unix_now());
-        ledger.append(LedgerRecord::open, out.bytes());
+        write_all(fd, path, std::string(magic, magic_size) + record_bytes(LedgerRecord::open,
+                                                                          out.bytes()));
+        ++ledger.state_.records;
         ledger.state_.physics_text = physics_text;
         ledger.state_.campaign_name = campaign_name;
-        // The directory entry of a new file must be durable too.
         const std::string::size_type slash = path.rfind('/');
         const std::string directory = slash == std::string::npos ? "." : path.substr(0, slash);
         const int dir = ::open(directory.empty() ? "/" : directory.c_str(), O_RDONLY | O_DIRECTORY);
@@ -231,14 +252,7 @@ Ledger::~Ledger() {
 }
 
 void Ledger::append(LedgerRecord type, const std::string& payload) {
-    const auto code = static_cast<std::uint8_t>(type);
-    const auto size = static_cast<std::uint32_t>(payload.size());
-    std::string record(reinterpret_cast<const char*>(&size), 4);
-    record.push_back(static_cast<char>(code));
-    record.append(payload);
-    const std::uint64_t sum = checksum(code, payload);
-    record.append(reinterpret_cast<const char*>(&sum), 8);
-    write_all(fd_, path_, record);
+    write_all(fd_, path_, record_bytes(type, payload));
     ++state_.records;
 }
 
@@ -269,6 +283,14 @@ void Ledger::record_stopped(std::uint64_t task_id) {
     out.u64(task_id);
     out.f64(unix_now());
     append(LedgerRecord::stopped, out.bytes());
+}
+
+void Ledger::record_progress(std::uint64_t task_id, std::uint32_t collisions_done) {
+    ByteWriter out;
+    out.u64(task_id);
+    out.u32(collisions_done);
+    out.f64(unix_now());
+    append(LedgerRecord::progress, out.bytes());
 }
 
 void Ledger::record_finished(const TaskRecord& record) {

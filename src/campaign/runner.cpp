@@ -25,6 +25,7 @@
 #include <map>
 #include <sstream>
 #include <thread>
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace dustgrow::campaign {
@@ -253,6 +254,9 @@ std::string host_name() {
     return name;
 }
 
+/// A lock from another host not renewed for this long is stale.
+constexpr double stale_lock_s = 600.0;
+
 /// Whether a process of this host is running (a zombie, killed but not yet
 /// reaped, is not).
 bool process_alive(long pid) {
@@ -300,6 +304,12 @@ std::string group_label(const GroupKey& g) {
         label += "/T=" + format_exact(g.temperature_K) + "K";
     }
     return label;
+}
+
+/// What an archive must have been made with to be extended by this
+/// manifest: physics and metric settings, and the campaign seed.
+std::string campaign_identity_text(const Manifest& m) {
+    return campaign_physics_text(m) + "campaign_seed = " + std::to_string(m.seed) + "\n";
 }
 
 /// The deadline and signals: one flag that every role checks.
@@ -360,8 +370,8 @@ bool reducer_loop(Comm& comm) {
 // The worker role.
 
 /// Returns whether the campaign stopped (rather than completed).
-bool worker_loop(Comm& comm, const std::vector<Task>& tasks, const CampaignRunOptions& options,
-                 StopWatch& stop) {
+bool worker_loop(Comm& comm, const std::vector<Task>& tasks, bool trajectory,
+                 const CampaignRunOptions& options, StopWatch& stop) {
     std::map<std::uint64_t, const Task*> by_id;
     for (const Task& t : tasks) {
         by_id[t.id] = &t;
@@ -400,6 +410,7 @@ bool worker_loop(Comm& comm, const std::vector<Task>& tasks, const CampaignRunOp
         }
         TaskRunControl control;
         control.threads = options.threads;
+        control.record_trajectory = trajectory;
         control.checkpoint_interval_s = options.checkpoint_interval_s;
         control.stop_requested = stop.flag();
         auto last_poll = Clock::now();
@@ -500,7 +511,7 @@ private:
     }
     std::uint32_t resumes_of(std::uint64_t id) const;
     void started(const Task& task, int rank);
-    void checkpoint(std::uint64_t id, const std::string& image);
+    void checkpoint(std::uint64_t id, const std::string& image, std::uint32_t collisions);
     void finished(TaskResult result, int rank);
     void stopped(std::uint64_t id, const std::string& image);
     void reducer_add(const TaskRecord& record);
@@ -534,38 +545,66 @@ private:
     Clock::time_point last_progress_ = Clock::now() - std::chrono::hours(1);
     double started_unix_ = unix_now();
     std::vector<std::string> failures_;
+    bool abandoned_ = false; ///< workers left behind after the grace period
 };
 
 std::string Master::acquire_lock() {
     const std::string me = host_name() + " " + std::to_string(::getpid());
-    const std::string held = read_file(paths_.lock);
-    if (!held.empty()) {
-        std::istringstream in(held);
+    for (int attempt = 0; attempt < 2; ++attempt) {
+        const int fd = ::open(paths_.lock.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+        if (fd >= 0) {
+            const std::string text = me + " " + format_exact(unix_now()) + "\n";
+            const bool written = ::write(fd, text.data(), text.size()) ==
+                                 static_cast<ssize_t>(text.size());
+            ::fsync(fd);
+            ::close(fd);
+            if (!written) {
+                std::remove(paths_.lock.c_str());
+                return paths_.lock + ": cannot write the lock file";
+            }
+            locked_ = true;
+            return {};
+        }
+        if (errno != EEXIST) {
+            return paths_.lock + ": cannot create the lock file: " + std::strerror(errno);
+        }
+        std::istringstream in(read_file(paths_.lock));
         std::string host;
         long pid = 0;
         double renewed = 0.0;
         in >> host >> pid >> renewed;
         const bool same_host = host == host_name();
-        const bool alive = same_host ? process_alive(pid) : unix_now() - renewed < 120.0;
-        if (alive && !(same_host && pid == ::getpid())) {
+        const bool alive = same_host ? process_alive(pid) : unix_now() - renewed < stale_lock_s;
+        if (alive) {
             return paths_.archive + " is in use by another campaign run (" + paths_.lock +
                    ": host " + host + ", pid " + std::to_string(pid) +
                    "); wait for it to finish, or remove the lock file if that run is gone";
         }
         log_line("taking over the stale lock %s (host %s, pid %ld is gone)", paths_.lock.c_str(),
                  host.c_str(), pid);
+        std::remove(paths_.lock.c_str());
     }
-    write_file_atomically(paths_.lock, me + " " + format_exact(unix_now()) + "\n");
-    locked_ = true;
-    return {};
+    return paths_.lock + ": another run took the lock at the same moment";
 }
 
 void Master::renew_lock() {
-    if (locked_) {
-        write_file_atomically(paths_.lock, host_name() + " " + std::to_string(::getpid()) + " " +
-                                               format_exact(unix_now()) + "\n");
-        last_lock_ = Clock::now();
+    if (!locked_) {
+        return;
     }
+    std::istringstream in(read_file(paths_.lock));
+    std::string host;
+    long pid = 0;
+    in >> host >> pid;
+    if (host != host_name() || pid != ::getpid()) {
+        log_line("LOST THE LOCK %s to host %s pid %ld: stopping so that only one run writes",
+                 paths_.lock.c_str(), host.c_str(), pid);
+        locked_ = false;
+        stop_.set();
+        return;
+    }
+    write_file_atomically(paths_.lock, host_name() + " " + std::to_string(::getpid()) + " " +
+                                           format_exact(unix_now()) + "\n");
+    last_lock_ = Clock::now();
 }
 
 void Master::release_lock() {
@@ -576,7 +615,7 @@ void Master::release_lock() {
 }
 
 std::string Master::prepare() {
-    const std::string physics = campaign_physics_text(manifest_);
+    const std::string physics = campaign_identity_text(manifest_);
     std::string detail;
     const ArchiveKind kind = inspect_campaign_archive(paths_.archive, &detail);
     const bool have_ledger = std::filesystem::exists(paths_.ledger);
@@ -608,7 +647,7 @@ std::string Master::prepare() {
     if (have_ledger) {
         const LedgerState stored = Ledger::read(paths_.ledger);
         const std::string difference = first_difference(stored.physics_text, physics);
-        if (!difference.empty()) {
+        if (!stored.physics_text.empty() && !difference.empty()) {
             return paths_.ledger + " records a campaign with other physics or metric settings (" +
                    difference +
                    "); nothing was run: restore the manifest or give another "
@@ -695,8 +734,9 @@ void Master::started(const Task& task, int rank) {
     w.started_unix = w.heartbeat_unix = unix_now();
 }
 
-void Master::checkpoint(std::uint64_t id, const std::string& image) {
+void Master::checkpoint(std::uint64_t id, const std::string& image, std::uint32_t collisions) {
     write_file_atomically(checkpoint_path(id), image);
+    ledger_->record_progress(id, collisions); // progress: a later crash costs no retry
 }
 
 void Master::finished(TaskResult result, int rank) {
@@ -728,7 +768,7 @@ void Master::finished(TaskResult result, int rank) {
 
 void Master::stopped(std::uint64_t id, const std::string& image) {
     if (!image.empty()) {
-        checkpoint(id, image);
+        write_file_atomically(checkpoint_path(id), image);
     }
     ledger_->record_stopped(id);
     for (auto& [rank, w] : workers_) {
@@ -739,10 +779,12 @@ void Master::stopped(std::uint64_t id, const std::string& image) {
 }
 
 void Master::reducer_add(const TaskRecord& record) {
-    const TaskMetrics metrics = task_metrics(record.result, group_of(record.coordinates));
-    if (record.result.failed) {
-        return; // failed tasks have no metrics; they are counted apart
+    if (record.result.failed || by_id_.count(record.result.task_id) == 0) {
+        // Failed tasks have no metrics (they are counted apart); results of
+        // tasks no longer in the manifest stay in the archive, outside the summary.
+        return;
     }
+    const TaskMetrics metrics = task_metrics(record.result, group_of(record.coordinates));
     if (separate_reducer()) {
         ByteWriter out;
         encode(out, metrics);
@@ -771,7 +813,7 @@ void Master::write_archive() {
     header.campaign_name = manifest_.name;
     header.manifest_text = manifest_.text;
     header.manifest_source = manifest_.source;
-    header.physics_text = campaign_physics_text(manifest_);
+    header.physics_text = campaign_identity_text(manifest_);
     header.tasks_total = tasks_.size();
     std::vector<const ArchivedTask*> records;
     for (const auto& [id, record] : ledger_->state().results) {
@@ -894,9 +936,11 @@ void Master::run_inline() {
         }
         const Task& task = **next;
         const std::uint64_t id = task.id;
+        const std::uint32_t resumes = resumes_of(id);
         started(task, 0);
         TaskRunControl control;
         control.threads = options_.threads;
+        control.record_trajectory = manifest_.trajectory;
         control.checkpoint_interval_s = options_.checkpoint_interval_s;
         control.stop_requested = stop_.flag();
         auto last_poll = Clock::now();
@@ -906,8 +950,8 @@ void Master::run_inline() {
                 stop_.check();
             }
         };
-        control.checkpoint = [&](const std::string& image, std::uint32_t) {
-            checkpoint(id, image);
+        control.checkpoint = [&](const std::string& image, std::uint32_t collisions) {
+            checkpoint(id, image, collisions);
             maintain(false);
         };
         control.progress = [&](std::uint32_t done, std::uint32_t total, const char* phase) {
@@ -918,7 +962,7 @@ void Master::run_inline() {
             maintain(false);
         };
         const std::string image = read_file(checkpoint_path(id));
-        TaskRun run = run_task(task, image, resumes_of(id), control);
+        TaskRun run = run_task(task, image, resumes, control);
         if (!run.checkpoint_note.empty()) {
             log_line("task %s: %s", task_id_text(id).c_str(), run.checkpoint_note.c_str());
         }
@@ -964,6 +1008,7 @@ void Master::run_distributed() {
                     w.busy = false;
                 }
             }
+            abandoned_ = true;
             break;
         }
         std::optional<Message> m = comm_.poll();
@@ -1008,7 +1053,7 @@ void Master::run_distributed() {
         case tag_checkpoint: {
             const std::uint64_t id = in.u64();
             w.collisions_done = in.u32();
-            checkpoint(id, in.str());
+            checkpoint(id, in.str(), w.collisions_done);
             break;
         }
         case tag_result:
@@ -1064,6 +1109,13 @@ CampaignRunResult Master::run() {
         comm_.send(1, tag_exit, out.bytes());
     }
     release_lock();
+    if (abandoned_) {
+        // Workers still busy cannot be told to exit; everything is durable, so
+        // end the whole job now rather than hang in MPI_Finalize.
+        std::fflush(stdout);
+        std::fflush(stderr);
+        abort_all(3);
+    }
     return result;
 }
 
@@ -1102,7 +1154,7 @@ CampaignRunResult run_campaign(const Manifest& manifest, const CampaignRunOption
     }
     const bool stopped = comm.rank() == 1 && comm.size() >= 3
                              ? reducer_loop(comm)
-                             : worker_loop(comm, tasks, options, stop);
+                             : worker_loop(comm, tasks, manifest.trajectory, options, stop);
     result.outcome = stopped ? CampaignOutcome::stopped : CampaignOutcome::complete;
     return result;
 }

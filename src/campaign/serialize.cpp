@@ -53,6 +53,12 @@ void encode(ByteWriter& out, const TaskResult& r) {
     out.f64(r.metrics_wall_s);
     out.u32(r.crash_retries);
     out.u32(r.resumes);
+    out.u64(r.trajectory.size());
+    for (const Snapshot& s : r.trajectory) {
+        out.u32(s.collision);
+        out.doubles(s.positions_cm);
+        out.doubles(s.radii_cm);
+    }
 }
 
 TaskResult decode_task_result(ByteReader& in) {
@@ -80,6 +86,14 @@ TaskResult decode_task_result(ByteReader& in) {
     r.metrics_wall_s = in.f64();
     r.crash_retries = in.u32();
     r.resumes = in.u32();
+    const std::uint64_t frames = in.u64();
+    for (std::uint64_t i = 0; i < frames; ++i) {
+        Snapshot s;
+        s.collision = in.u32();
+        s.positions_cm = in.doubles();
+        s.radii_cm = in.doubles();
+        r.trajectory.push_back(std::move(s));
+    }
     return r;
 }
 

@@ -102,12 +102,14 @@ TaskRun run_task(const Task& task, const std::string& checkpoint_image, std::uin
                              "relaxing");
         }
     };
-    g.record_trajectory = false;
+    g.record_trajectory = control.record_trajectory;
 
     GrowthStatus status;
     try {
         status = continue_growth(state, g);
-    } catch (const NumericalError& e) {
+    } catch (const Error& e) {
+        // A numerical failure after its dt retries, or another failure of this
+        // task alone (all attempts ejected, say): recorded, not retried.
         run.outcome = TaskOutcome::finished;
         run.result = result_of(task, state);
         run.result.failed = true;
@@ -130,10 +132,18 @@ TaskRun run_task(const Task& task, const std::string& checkpoint_image, std::uin
         run.result.positions_cm.insert(run.result.positions_cm.end(), {x.x, x.y, x.z});
         run.result.radii_cm.push_back(p.radius_cm[i]);
     }
+    for (const TrajectoryFrame& frame : state.trajectory) {
+        run.result.trajectory.push_back({frame.collision, frame.positions_cm, frame.radii_cm});
+    }
     const auto measuring = Clock::now();
     const MonomerSet set = monomers_of(p);
     for (const Metric metric : task.metrics) {
-        const MetricResult m = compute_metric(metric, set, task.metric_options);
+        MetricResult m;
+        try {
+            m = compute_metric(metric, set, task.metric_options);
+        } catch (const Error& e) {
+            m = MetricResult::undefined(e.what());
+        }
         MetricValue v;
         v.metric = metric;
         v.value = m.value;

@@ -329,6 +329,100 @@ TEST_F(Campaign, SigtermStopsWithStatus3AndResumes) {
     }
 }
 
+TEST_F(Campaign, StopAfterDeadlineExitsWith3AndResumes) {
+    const std::string archive = *dir_ + "/deadline.h5";
+    const auto start = std::chrono::steady_clock::now();
+    const auto stopped = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " +
+                                               archive + " --checkpoint-s 0 --stop-after 1.5s");
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_EQ(stopped.status, 3) << stopped.err;
+    EXPECT_LT(seconds, 10.0);
+    EXPECT_NE(stopped.err.find("run the same command to resume"), std::string::npos)
+        << stopped.err;
+    const auto resumed = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " +
+                                               archive + " --checkpoint-s 0");
+    ASSERT_EQ(resumed.status, 0) << resumed.err;
+    expect_same_results(read_campaign_archive(archive), *reference_, "--stop-after");
+    const auto bad = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " +
+                                           archive + " --stop-after soon");
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.err.find("--stop-after = soon"), std::string::npos) << bad.err;
+}
+
+// A numerical failure is a recorded result with its reason; the campaign goes
+// on. A task whose worker crashed more often than `retries` is failed too.
+TEST_F(Campaign, FailuresAreRecordedAndTheCampaignGoesOn) {
+    const std::string unstable = write_manifest(*dir_, "unstable.toml", R"(
+[campaign]
+name = "unstable"
+seed = 3
+[physics]
+dt_factor = 16
+settle_time_s = 2.0e-5
+relax_time_s = 2.0e-5
+[grid]
+method = ["collision"]
+distribution = ["constant"]
+temperature_K = [3]
+n_monomers = [3]
+replicas = 2
+[[extra]]
+method = ["sticking"]
+n_monomers = [3]
+replicas = 1
+[metrics]
+compute = ["anc", "p_fes"]
+)");
+    const std::string archive = *dir_ + "/unstable.h5";
+    const auto r = testing::run_dustgrow("campaign run " + unstable + " --archive " + archive);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const CampaignArchive a = read_campaign_archive(archive);
+    ASSERT_EQ(a.tasks.size(), 3u);
+    std::size_t failed = 0;
+    for (const campaign::TaskRecord& t : a.tasks) {
+        if (t.result.failed) {
+            ++failed;
+            EXPECT_NE(t.result.failure_reason.find("numerical failure"), std::string::npos)
+                << t.result.failure_reason;
+            EXPECT_TRUE(t.result.radii_cm.empty());
+        }
+    }
+    EXPECT_GE(failed, 2u); // both collision tasks
+    EXPECT_NE(r.out.find(std::to_string(failed) + " failed"), std::string::npos) << r.out;
+    const auto status = testing::run_dustgrow("campaign status " + archive);
+    EXPECT_NE(status.out.find("numerical failure"), std::string::npos) << status.out;
+    // Running again does not retry them blindly.
+    const auto again = testing::run_dustgrow("campaign run " + unstable + " --archive " + archive);
+    EXPECT_NE(again.out.find("0 run now"), std::string::npos) << again.out;
+
+    // retries = 0: a task in flight when its (only) process is killed fails.
+    std::string text = testing::read_file(*manifest_);
+    text.replace(text.find("seed = 7"), 8, "seed = 7\nretries = 0");
+    const std::string fragile = write_manifest(*dir_, "fragile.toml", text);
+    const std::string crashed = *dir_ + "/crashed.h5";
+    const pid_t pid = spawn_shell(run_line(0, fragile, crashed), *dir_ + "/crashed.log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    ::kill(pid, SIGKILL);
+    wait_status(pid);
+    const LedgerState at_kill = Ledger::read(CampaignPaths::of(crashed).ledger);
+    ASSERT_LT(at_kill.results.size(), small_tasks);
+    const auto resumed = testing::run_dustgrow("campaign run " + fragile + " --archive " + crashed);
+    ASSERT_EQ(resumed.status, 0) << resumed.err;
+    const CampaignArchive c = read_campaign_archive(crashed);
+    ASSERT_EQ(c.tasks.size(), small_tasks);
+    std::size_t crash_failures = 0;
+    for (const campaign::TaskRecord& t : c.tasks) {
+        if (t.result.failed) {
+            ++crash_failures;
+            EXPECT_NE(t.result.failure_reason.find("crashed 1 times"), std::string::npos)
+                << t.result.failure_reason;
+            EXPECT_EQ(t.result.crash_retries, 1u);
+        }
+    }
+    EXPECT_EQ(crash_failures, 1u);
+}
+
 TEST_F(Campaign, TornArchiveIsRebuiltForeignFileIsUntouched) {
     // A torn archive beside its ledger: rebuilt, nothing re-run.
     const std::string archive = *dir_ + "/torn.h5";

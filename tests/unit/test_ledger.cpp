@@ -3,6 +3,7 @@
 // binary encoding of results.
 #include "run_command.hpp"
 
+#include "dustgrow/archive/campaign_archive.hpp"
 #include "dustgrow/campaign/ledger.hpp"
 #include "dustgrow/campaign/serialize.hpp"
 
@@ -152,6 +153,51 @@ TEST(Ledger, TornTailIsCutAndCorruptionIsRefused) {
     // A foreign file.
     std::ofstream(path, std::ios::binary | std::ios::trunc) << "hello, world\n";
     EXPECT_THROW(Ledger::read(path), Error);
+}
+
+} // namespace
+} // namespace dustgrow::campaign
+
+namespace dustgrow::campaign {
+namespace {
+
+// A paper-sized summary (hundreds of groups) is beyond HDF5's 64 KiB limit
+// for compact attributes; the archive keeps it in datasets. Trajectories
+// round-trip.
+TEST(CampaignArchive, LargeSummaryAndTrajectoryRoundTrip) {
+    const std::string dir = testing::fresh_directory("archive_large");
+    Summary summary;
+    for (std::uint32_t n = 2; n < 400; ++n) {
+        for (const Metric metric : all_metrics) {
+            GroupStatistic g;
+            g.group = {GrowthMethod::collision, RadiusDistribution::lognormal, n, 300.0};
+            g.metric = metric;
+            g.n = 30;
+            g.mean = 0.5 + 1e-3 * n;
+            g.sd = 0.01;
+            g.se = 0.01 / std::sqrt(30.0);
+            summary.groups.push_back(g);
+        }
+    }
+    summary.tasks = 1;
+    ASSERT_GT(summary_json(summary).size(), 65536u);
+    TaskRecord record = sample_record(9);
+    record.result.trajectory.push_back({1, {0, 0, 0, 1, 1, 1}, {1e-5, 1e-5}});
+    record.result.trajectory.push_back({2, {0, 0, 0, 1, 1, 1, 2, 2, 2}, {1e-5, 1e-5, 1e-5}});
+    CampaignHeader header;
+    header.campaign_name = "large";
+    header.manifest_text = "[campaign]\nname = \"large\"\n";
+    header.physics_text = "p\n";
+    header.tasks_total = 1;
+    const std::string path = dir + "/large.h5";
+    write_campaign_archive(path, header, {&record}, summary);
+    const CampaignArchive a = read_campaign_archive(path);
+    ASSERT_EQ(a.tasks.size(), 1u);
+    expect_equal(a.tasks[0], record);
+    ASSERT_EQ(a.tasks[0].result.trajectory.size(), 2u);
+    EXPECT_EQ(a.tasks[0].result.trajectory[1].positions_cm,
+              record.result.trajectory[1].positions_cm);
+    EXPECT_EQ(a.header.physics_text, "p\n");
 }
 
 } // namespace

@@ -21,7 +21,8 @@
 ///                      Datasets positions_cm (N×3), radii_cm (N).
 ///   /tasks/<id>/metrics  one attribute per computed metric (NaN: undefined,
 ///                      then <metric>_reason says why) and <metric>_radius_cm
-///   /summary           attributes tasks, csv, json; datasets (one row per
+///   /summary           attribute tasks; datasets csv and json (one string
+///                      each: the whole summary) and (one row per
 ///                      group × metric) method, distribution, metric (strings),
 ///                      n_monomers, temperature_K, n, n_undefined, mean, sd, se
 ///                      (NaN where undefined)

@@ -27,6 +27,7 @@ enum class LedgerRecord : std::uint8_t {
     started = 3,  ///< a task handed to a worker
     stopped = 4,  ///< a task stopped on request (its checkpoint kept; no retry used)
     finished = 5, ///< a task's result (complete or failed)
+    progress = 6, ///< a checkpoint of a task was written (its collisions done)
 };
 
 /// What a ledger says.
@@ -41,8 +42,12 @@ struct LedgerState {
     std::uint64_t repaired_bytes = 0;   ///< torn tail cut off on open
     /// Results by task id (failed ones included).
     std::map<std::uint64_t, TaskRecord> results;
-    /// Attempts that ended without a result or a stop record: crashes.
+    /// Attempts that ended without a result or a stop record and made no
+    /// checkpoint progress: crashes, each costing the task one retry.
     std::map<std::uint64_t, std::uint32_t> crashes;
+    /// Attempts that ended uncleanly after checkpoint progress (a kill of the
+    /// whole job, say): lost work since the checkpoint, but no retry used.
+    std::map<std::uint64_t, std::uint32_t> interruptions;
     /// Times a task was started (any outcome).
     std::map<std::uint64_t, std::uint32_t> starts;
 };
@@ -50,8 +55,11 @@ struct LedgerState {
 class Ledger {
 public:
     /// Opens an existing ledger (replaying it, cutting a torn tail) or, when
-    /// `path` does not exist, creates one with the open record. Throws
-    /// ArchiveError-like Error naming the file for foreign or corrupt content.
+    /// `path` does not exist or holds no complete open record, creates one
+    /// with the open record. Appends only (O_APPEND) and holds an exclusive
+    /// flock while open (a second writer on the same machine is refused;
+    /// the campaign's lock file covers other machines). Throws Error naming
+    /// the file for foreign or corrupt content or a second writer.
     static Ledger open(const std::string& path, const std::string& physics_text,
                        const std::string& campaign_name);
     /// Reads a ledger without changing it (a torn tail is ignored).
@@ -69,6 +77,7 @@ public:
                     int ranks);
     void record_started(std::uint64_t task_id, int rank);
     void record_stopped(std::uint64_t task_id);
+    void record_progress(std::uint64_t task_id, std::uint32_t collisions_done);
     /// Durable when this returns.
     void record_finished(const TaskRecord& record);
 

@@ -79,6 +79,13 @@ struct MetricValue {
     std::optional<double> radius_cm; ///< the R of a porosity
 };
 
+/// The aggregate after one collision ([output] trajectory = true).
+struct Snapshot {
+    std::uint32_t collision = 0;
+    std::vector<double> positions_cm; ///< N×3, row major
+    std::vector<double> radii_cm;
+};
+
 /// What a finished task produces (kept in the ledger and the archive).
 struct TaskResult {
     std::uint64_t task_id = 0;
@@ -87,6 +94,7 @@ struct TaskResult {
     std::vector<double> positions_cm; ///< N×3, row major (empty when failed)
     std::vector<double> radii_cm;
     std::vector<MetricValue> metrics;
+    std::vector<Snapshot> trajectory; ///< only when asked for
     // Growth statistics (functions of the task).
     std::uint32_t collisions = 0;
     std::uint64_t misses = 0;

@@ -18,6 +18,7 @@ namespace dustgrow::campaign {
 
 struct TaskRunControl {
     int threads = 1;
+    bool record_trajectory = false; ///< keep the aggregate after every collision
     /// A checkpoint goes out after a collision (or during the relaxation)
     /// once this much wall time has passed since the last one; 0: after
     /// every collision.
