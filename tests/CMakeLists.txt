@@ -36,6 +36,8 @@ target_compile_definitions(unit_manifest PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJEC
 dustgrow_add_test(unit_reducer unit unit/test_reducer.cpp)
 target_link_libraries(unit_reducer PRIVATE dustgrow_campaign_model)
 
+dustgrow_add_test(unit_campaign_cli unit unit/test_campaign_cli.cpp)
+target_compile_definitions(unit_campaign_cli PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 dustgrow_add_test(unit_ledger unit unit/test_ledger.cpp)
 target_link_libraries(unit_ledger PRIVATE dustgrow_campaign)
 
