@@ -100,7 +100,13 @@ running_with_progress() { # running, and more than $1 tasks done
     [ "$(job_state)" = RUNNING ] && [ "$(done_tasks)" -gt "$1" ] 2>/dev/null
 }
 held_for_requeue() { [ "$(job_state)" = PENDING ]; }
-release() { scontrol update JobId="$job" StartTime=now; }
+release() {
+    # SLURM holds a requeued job (BeginTime) so that the node can finish the
+    # old run first; releasing it at once races with that cleanup ("job
+    # credential revoked"). Give the node a few seconds, then release it.
+    sleep 5
+    scontrol update JobId="$job" StartTime=now
+}
 total=16
 
 wait_for 120 "the job to run and finish a task" running_with_progress 0
@@ -117,7 +123,13 @@ log "preemption 2: scancel --signal=USR1 --batch $job with $before of $total tas
 scancel --signal=USR1 --batch "$job" || fail "scancel --signal failed"
 wait_for 60 "the job to stop and requeue itself" held_for_requeue
 release
-finished() { [ "$(done_tasks)" = "$total" ] && [ "$(job_state)" != RUNNING ]; }
+finished() {
+    case "$(job_state)" in
+    FAILED | CANCELLED | NODE_FAIL | OUT_OF_MEMORY | TIMEOUT)
+        fail "the job ended $(job_state) with $(done_tasks) of $total tasks done" ;;
+    esac
+    [ "$(done_tasks)" = "$total" ] && [ "$(job_state)" != RUNNING ]
+}
 wait_for 240 "the campaign to finish" finished
 
 restarts=$(scontrol show job "$job" | sed -n 's/.*Restarts=\([0-9]*\).*/\1/p')
