@@ -9,6 +9,7 @@
 #include "dustgrow/campaign/runner.hpp"
 #include "dustgrow/campaign/serialize.hpp"
 #include "dustgrow/core/json.hpp"
+#include "dustgrow/core/text.hpp"
 
 #include <atomic>
 #include <chrono>
@@ -211,14 +212,6 @@ std::string age_text(double then) {
     } else {
         std::snprintf(text, sizeof text, "%.1f h ago", age / 3600);
     }
-    return text;
-}
-
-std::string clock_text(double seconds) {
-    const auto total = static_cast<long long>(seconds + 0.5);
-    char text[32];
-    std::snprintf(text, sizeof text, "%02lld:%02lld:%02lld", total / 3600, (total / 60) % 60,
-                  total % 60);
     return text;
 }
 
@@ -509,11 +502,10 @@ int run_submit(CampaignOptions& o) {
     SubmitOptions& x = o.submit;
     const Manifest manifest = load(o.manifest);
     expand_tasks(manifest); // the whole manifest is checked before anything is submitted
-    for (const auto& [name, value] :
-         {std::pair<const char*, std::uint32_t>{"--nodes", x.nodes},
-          {"--ntasks-per-node", x.ntasks_per_node},
-          {"--cpus-per-task", x.cpus_per_task},
-          {"--chain", x.chain}}) {
+    for (const auto& [name, value] : {std::pair<const char*, std::uint32_t>{"--nodes", x.nodes},
+                                      {"--ntasks-per-node", x.ntasks_per_node},
+                                      {"--cpus-per-task", x.cpus_per_task},
+                                      {"--chain", x.chain}}) {
         if (value < 1) {
             throw InputError(name, std::to_string(value), "[1, inf)");
         }
@@ -573,7 +565,8 @@ std::string result_difference(const ArchivedTask& x, const ArchivedTask& y) {
         return "the metrics computed";
     }
     for (std::size_t i = 0; i < a.metrics.size(); ++i) {
-        if (a.metrics[i].metric != b.metrics[i].metric || a.metrics[i].value != b.metrics[i].value ||
+        if (a.metrics[i].metric != b.metrics[i].metric ||
+            a.metrics[i].value != b.metrics[i].value ||
             a.metrics[i].radius_cm != b.metrics[i].radius_cm) {
             return std::string("metric ") + std::string(to_string(a.metrics[i].metric));
         }
@@ -689,19 +682,22 @@ CommandAction add_campaign_command(CLI::App& app) {
                        "manifest (TOML); default: the embedded demo manifest");
     submit->add_option("--archive", o.archive, "archive file (default: the manifest's)");
     submit->add_option("--nodes", o.submit.nodes, "nodes per job")->capture_default_str();
-    submit->add_option("--ntasks-per-node", o.submit.ntasks_per_node,
-                       "MPI ranks per node (rank 0 master, rank 1 reducer, the rest workers)")
+    submit
+        ->add_option("--ntasks-per-node", o.submit.ntasks_per_node,
+                     "MPI ranks per node (rank 0 master, rank 1 reducer, the rest workers)")
         ->capture_default_str();
-    submit->add_option("--cpus-per-task", o.submit.cpus_per_task,
-                       "cores per rank = OpenMP threads per worker")
+    submit
+        ->add_option("--cpus-per-task", o.submit.cpus_per_task,
+                     "cores per rank = OpenMP threads per worker")
         ->capture_default_str();
     submit->add_option("--time", o.submit.time, "walltime per job, HH:MM:SS")
         ->capture_default_str();
     submit->add_option("--partition", o.submit.partition, "SLURM partition");
     submit->add_option("--account", o.submit.account, "SLURM account");
     submit->add_option("--qos", o.submit.qos, "SLURM QOS");
-    submit->add_option("--chain", o.submit.chain,
-                       "submit J jobs, each after the previous one ends (afterany)")
+    submit
+        ->add_option("--chain", o.submit.chain,
+                     "submit J jobs, each after the previous one ends (afterany)")
         ->capture_default_str();
     submit->add_option("--mpi", o.submit.mpi, "srun --mpi plugin (pmix for Open MPI)")
         ->capture_default_str();

@@ -4,6 +4,7 @@
 #include "commands.hpp"
 
 #include "dustgrow/archive/aggregate_file.hpp"
+#include "dustgrow/core/text.hpp"
 #include "dustgrow/growth/growth.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -64,33 +65,6 @@ bool ends_with(const std::string& text, const std::string& suffix) {
 bool file_exists(const std::string& path) {
     struct stat info {};
     return ::stat(path.c_str(), &info) == 0;
-}
-
-std::string clock_text(double seconds) {
-    const auto total = static_cast<long long>(seconds + 0.5);
-    char text[32];
-    std::snprintf(text, sizeof text, "%02lld:%02lld:%02lld", total / 3600, (total / 60) % 60,
-                  total % 60);
-    return text;
-}
-
-/// The first line in which two canonical parameter texts differ, as
-/// "name: stored X, requested Y".
-std::string first_difference(const std::string& stored, const std::string& requested) {
-    std::istringstream a(stored);
-    std::istringstream b(requested);
-    std::string la;
-    std::string lb;
-    while (true) {
-        const bool more_a = static_cast<bool>(std::getline(a, la));
-        const bool more_b = static_cast<bool>(std::getline(b, lb));
-        if (!more_a && !more_b) {
-            return {};
-        }
-        if (la != lb) {
-            return "stored '" + la + "', requested '" + lb + "'";
-        }
-    }
 }
 
 void write_text_output(const GrowOptions& o, const GrowthState& state,

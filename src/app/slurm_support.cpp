@@ -27,8 +27,7 @@ std::string shell_quote(const std::string& text) {
 }
 
 int capture(const std::string& command, std::string& out, std::string* err) {
-    const std::string err_file =
-        "/tmp/dustgrow-capture-" + std::to_string(::getpid()) + ".err";
+    const std::string err_file = "/tmp/dustgrow-capture-" + std::to_string(::getpid()) + ".err";
     FILE* pipe = ::popen((command + " 2>" + err_file).c_str(), "r");
     if (pipe == nullptr) {
         return -1;
@@ -196,9 +195,8 @@ std::vector<SlurmJob> slurm_job_states(const std::vector<std::string>& ids, std:
             std::getline(row, limit, '|');
             std::getline(row, reason, '|');
             job.state = state;
-            job.detail = "elapsed " + elapsed + " of " + limit + (reason.empty() || reason == "None"
-                                                                      ? ""
-                                                                      : ", reason " + reason);
+            job.detail = "elapsed " + elapsed + " of " + limit +
+                         (reason.empty() || reason == "None" ? "" : ", reason " + reason);
         } else if (capture("scontrol show job " + shell_quote(id), out, &err) == 0) {
             const std::size_t at = out.find("JobState=");
             if (at != std::string::npos) {
@@ -206,9 +204,9 @@ std::vector<SlurmJob> slurm_job_states(const std::vector<std::string>& ids, std:
             }
             const std::size_t restarts = out.find("Restarts=");
             if (restarts != std::string::npos) {
-                job.detail = "restarts " + out.substr(restarts + 9,
-                                                      out.find_first_of(" \n", restarts) -
-                                                          restarts - 9);
+                job.detail =
+                    "restarts " +
+                    out.substr(restarts + 9, out.find_first_of(" \n", restarts) - restarts - 9);
             }
         } else {
             job.detail = "no longer known to SLURM (finished; no accounting to ask)";

@@ -219,8 +219,8 @@ Ledger Ledger::open(const std::string& path, const std::string& physics_text,
         out.str(physics_text);
         out.str(campaign_name);
         out.f64(unix_now());
-        write_all(fd, path, std::string(magic, magic_size) + record_bytes(LedgerRecord::open,
-                                                                          out.bytes()));
+        write_all(fd, path,
+                  std::string(magic, magic_size) + record_bytes(LedgerRecord::open, out.bytes()));
         ++ledger.state_.records;
         ledger.state_.physics_text = physics_text;
         ledger.state_.campaign_name = campaign_name;

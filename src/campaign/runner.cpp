@@ -8,6 +8,7 @@
 #include "dustgrow/campaign/serialize.hpp"
 #include "dustgrow/campaign/task_runner.hpp"
 #include "dustgrow/core/json.hpp"
+#include "dustgrow/core/text.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -19,13 +20,13 @@
 #include <cstring>
 #include <ctime>
 #include <deque>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <map>
 #include <sstream>
 #include <thread>
-#include <fcntl.h>
 #include <unistd.h>
 
 namespace dustgrow::campaign {
@@ -229,17 +230,6 @@ void log_line(const char* format, ...) {
     std::fprintf(stderr, "[%s] %s\n", when, text);
 }
 
-std::string clock_text(double seconds) {
-    if (!std::isfinite(seconds) || seconds < 0) {
-        return "--:--:--";
-    }
-    const auto total = static_cast<long long>(seconds + 0.5);
-    char text[32];
-    std::snprintf(text, sizeof text, "%02lld:%02lld:%02lld", total / 3600, (total / 60) % 60,
-                  total % 60);
-    return text;
-}
-
 std::string read_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
@@ -270,30 +260,6 @@ bool process_alive(long pid) {
         return state != 'Z' && state != 'X';
     }
     return true;
-}
-
-/// The first line where two texts differ, as "stored 'A', requested 'B'".
-std::string first_difference(const std::string& stored, const std::string& requested) {
-    std::istringstream a(stored);
-    std::istringstream b(requested);
-    std::string la;
-    std::string lb;
-    while (true) {
-        const bool more_a = static_cast<bool>(std::getline(a, la));
-        const bool more_b = static_cast<bool>(std::getline(b, lb));
-        if (!more_a && !more_b) {
-            return {};
-        }
-        if (!more_a) {
-            la = "(nothing)";
-        }
-        if (!more_b) {
-            lb = "(nothing)";
-        }
-        if (la != lb) {
-            return "stored '" + la + "', requested '" + lb + "'";
-        }
-    }
 }
 
 std::string group_label(const GroupKey& g) {
@@ -554,8 +520,8 @@ std::string Master::acquire_lock() {
         const int fd = ::open(paths_.lock.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
         if (fd >= 0) {
             const std::string text = me + " " + format_exact(unix_now()) + "\n";
-            const bool written = ::write(fd, text.data(), text.size()) ==
-                                 static_cast<ssize_t>(text.size());
+            const bool written =
+                ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
             ::fsync(fd);
             ::close(fd);
             if (!written) {

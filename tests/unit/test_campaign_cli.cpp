@@ -53,8 +53,8 @@ TEST(CampaignCli, ChainSubmitsWithAfteranyAndRecordsTheJobs) {
     // A stand-in sbatch that records its arguments and answers job ids.
     const std::string fake = dir + "/bin/sbatch";
     ASSERT_EQ(std::system(("mkdir -p " + dir + "/bin").c_str()), 0);
-    std::ofstream(fake) << "#!/bin/sh\necho \"$@\" >>" << dir
-                        << "/calls\nn=$(wc -l <" << dir << "/calls)\necho $((100 + n))\n";
+    std::ofstream(fake) << "#!/bin/sh\necho \"$@\" >>" << dir << "/calls\nn=$(wc -l <" << dir
+                        << "/calls)\necho $((100 + n))\n";
     ::chmod(fake.c_str(), 0755);
     const std::string command = "PATH=" + dir + "/bin:$PATH " + DUSTGROW_EXECUTABLE +
                                 " campaign submit --chain 3 --time 01:00:00 --archive " + dir +
