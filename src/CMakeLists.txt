@@ -34,6 +34,7 @@ set_source_files_properties(dem/force_loop.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 add_library(dustgrow_growth STATIC
     growth/parameters.cpp
     growth/sampling.cpp
+    growth/settling.cpp
     growth/growth.cpp)
 target_link_libraries(dustgrow_growth PUBLIC dustgrow_dem)
 

@@ -16,6 +16,9 @@ const std::map<std::string, std::string>& physics_option_names() {
         {"k_out_over_k_in", "--k-ratio"},   {"stiffness_const", "--stiffness-const"},
         {"dt_factor", "--dt-factor"},       {"settle_time_s", "--settle-time-s"},
         {"relax_time_s", "--relax-time-s"},
+        {"settle_energy_fraction", "--settle-energy-fraction"},
+        {"min_contact_time_s", "--min-contact-time-s"},
+        {"stable_time_s", "--stable-time-s"},
     };
     return names;
 }

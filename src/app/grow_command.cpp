@@ -276,6 +276,17 @@ CommandAction add_grow_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--relax-time-s", p.physics.relax_time_s, "final relaxation time (s)")
         ->capture_default_str();
+    cmd->add_option("--settle-energy-fraction", p.physics.settle_energy_fraction,
+                    "fast-path knob: end a collision's settle window early once the internal "
+                    "kinetic energy is below this fraction of one contact's binding energy "
+                    "(and the contacts are stable); 0 = off, the paper")
+        ->capture_default_str();
+    cmd->add_option("--min-contact-time-s", p.physics.min_contact_time_s,
+                    "with --settle-energy-fraction: least time the projectile has touched (s)")
+        ->capture_default_str();
+    cmd->add_option("--stable-time-s", p.physics.stable_time_s,
+                    "with --settle-energy-fraction: least time the contacts are unchanged (s)")
+        ->capture_default_str();
     cmd->add_option("--threads", o.threads, "OpenMP threads (results do not depend on it)")
         ->capture_default_str();
     cmd->add_flag("--no-relax", o.no_relax, "keep the raw aggregate (sticking only)");

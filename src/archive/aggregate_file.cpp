@@ -114,6 +114,9 @@ void write_parameters(const hdf5::File& f, const GrowthParameters& p) {
     hdf5::set_attribute(f, g, "dt_factor", x.dt_factor);
     hdf5::set_attribute(f, g, "settle_time_s", x.settle_time_s);
     hdf5::set_attribute(f, g, "relax_time_s", x.relax_time_s);
+    hdf5::set_attribute(f, g, "settle_energy_fraction", x.settle_energy_fraction);
+    hdf5::set_attribute(f, g, "min_contact_time_s", x.min_contact_time_s);
+    hdf5::set_attribute(f, g, "stable_time_s", x.stable_time_s);
     hdf5::set_attribute(f, g, "canonical_text", canonical_text(p));
 }
 
@@ -144,6 +147,9 @@ GrowthParameters read_parameters(const hdf5::File& f) {
     x.dt_factor = hdf5::get_double(f, g, "dt_factor");
     x.settle_time_s = hdf5::get_double(f, g, "settle_time_s");
     x.relax_time_s = hdf5::get_double(f, g, "relax_time_s");
+    x.settle_energy_fraction = hdf5::get_double(f, g, "settle_energy_fraction");
+    x.min_contact_time_s = hdf5::get_double(f, g, "min_contact_time_s");
+    x.stable_time_s = hdf5::get_double(f, g, "stable_time_s");
     if (hdf5::get_u64(f, g, "task_identity") != task_identity(p)) {
         throw ArchiveError(f.path + ": /parameters do not match their task identity (corrupt)");
     }

@@ -45,6 +45,9 @@ constexpr PhysicsField physics_fields[] = {
     {"dt_factor", &PhysicsParameters::dt_factor},
     {"settle_time_s", &PhysicsParameters::settle_time_s},
     {"relax_time_s", &PhysicsParameters::relax_time_s},
+    {"settle_energy_fraction", &PhysicsParameters::settle_energy_fraction},
+    {"min_contact_time_s", &PhysicsParameters::min_contact_time_s},
+    {"stable_time_s", &PhysicsParameters::stable_time_s},
 };
 
 constexpr std::string_view top_level_tables[] = {"campaign", "physics", "grid",

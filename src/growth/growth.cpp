@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "dustgrow/growth/growth.hpp"
 
+#include "dustgrow/growth/settling.hpp"
+
 #include "dustgrow/core/error.hpp"
 #include "dustgrow/core/random.hpp"
 #include "dustgrow/dem/system.hpp"
@@ -224,6 +226,7 @@ CollisionRun run_collision(ParticleState particles, const ContactList& history,
     CollisionRun run;
     run.dt_s = dt;
     bool touched = false;
+    SettleRule early_end(physics, r_min, dt); // off in the paper profile
     while (true) {
         system.step();
         const std::uint64_t step = system.steps();
@@ -232,6 +235,9 @@ CollisionRun run_collision(ParticleState particles, const ContactList& history,
             run.failure = "step " + std::to_string(step) + ": " + failure;
             return run;
         }
+        const bool settled_early =
+            early_end.enabled() &&
+            early_end.settled(step, system.particles(), system.contacts(), projectile);
         if (!touched) {
             for (const Contact& c : system.contacts()) {
                 if (c.b == projectile) {
@@ -242,7 +248,7 @@ CollisionRun run_collision(ParticleState particles, const ContactList& history,
             }
         }
         if (touched) {
-            if (step - run.first_contact_step >= settle_steps) {
+            if (step - run.first_contact_step >= settle_steps || settled_early) {
                 break;
             }
         } else if (step % 64 == 0) {

@@ -75,6 +75,9 @@ std::string canonical_text(const GrowthParameters& p) {
     line("dt_factor", format_exact(f.dt_factor));
     line("settle_time_s", format_exact(f.settle_time_s));
     line("relax_time_s", format_exact(f.relax_time_s));
+    line("settle_energy_fraction", format_exact(f.settle_energy_fraction));
+    line("min_contact_time_s", format_exact(f.min_contact_time_s));
+    line("stable_time_s", format_exact(f.stable_time_s));
     return out;
 }
 

@@ -43,6 +43,9 @@ void validate(const PhysicsParameters& p) {
     require_positive("dt_factor", p.dt_factor);
     require_positive("settle_time_s", p.settle_time_s);
     require_positive("relax_time_s", p.relax_time_s);
+    require_non_negative("settle_energy_fraction", p.settle_energy_fraction);
+    require_positive("min_contact_time_s", p.min_contact_time_s);
+    require_positive("stable_time_s", p.stable_time_s);
 }
 
 } // namespace dustgrow

@@ -22,6 +22,11 @@ struct PhysicsParameters {
     double dt_factor = 0.01;         ///< f_dt, dt = f_dt √(m_min/k_eff) (§4)
     double settle_time_s = 5.0e-4;   ///< simulated time per collision after first contact (§6)
     double relax_time_s = 1.0e-2;    ///< final relaxation time (§7)
+    // Fast-path knob (accuracy.md), off in the paper profile: the early end
+    // of the settle window (growth/settling.hpp). 0 = off.
+    double settle_energy_fraction = 0.0; ///< internal KE limit / one contact's |U(h_min)|
+    double min_contact_time_s = 2.0e-5;  ///< least time the projectile has touched
+    double stable_time_s = 2.0e-5;       ///< least time the contact graph is unchanged
 };
 
 /// Mass of a solid sphere, m = (4/3)πρr³ (physics.md §2).
