@@ -397,6 +397,8 @@ void write_growth_contents(const hdf5::File& f, const GrowthState& state,
     hdf5::set_attribute(f, "/state", "relax_wall_s", state.relax_wall_s);
     hdf5::set_attribute(f, "/state", "relax_dt_retries",
                         static_cast<std::uint64_t>(state.relax_dt_retries));
+    hdf5::set_attribute(f, "/state", "relax_graph_signature", state.relax_graph_signature);
+    hdf5::set_attribute(f, "/state", "relax_stable_since_step", state.relax_stable_since_step);
 
     if (!state.trajectory.empty()) {
         hdf5::create_group(f, "/trajectory");
@@ -487,6 +489,8 @@ GrowthState read_growth_contents(const hdf5::File& f) {
     state.relax_wall_s = hdf5::get_double(f, "/state", "relax_wall_s");
     state.relax_dt_retries =
         static_cast<std::uint32_t>(hdf5::get_u64(f, "/state", "relax_dt_retries"));
+    state.relax_graph_signature = hdf5::get_u64(f, "/state", "relax_graph_signature");
+    state.relax_stable_since_step = hdf5::get_u64(f, "/state", "relax_stable_since_step");
     if (hdf5::exists(f, "/trajectory")) {
         for (const CollisionRecord& record : state.collisions) {
             char name[64];

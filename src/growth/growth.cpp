@@ -463,8 +463,12 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
             state.contacts = system.contacts();
             state.relax_steps_done = system.steps();
         };
+        const auto [r_min, r_max] = state.particles.radius_range();
+        const double energy_limit = settle_energy_limit_erg(physics, r_min);
+        const auto stable_steps = static_cast<std::uint64_t>(std::ceil(physics.stable_time_s / dt));
         std::string failure;
-        while (failure.empty() && system.steps() < state.relax_steps_total) {
+        bool settled_early = false;
+        while (failure.empty() && !settled_early && system.steps() < state.relax_steps_total) {
             const auto start = Clock::now();
             const std::uint64_t block_end =
                 std::min(state.relax_steps_total, system.steps() + FailureWatch::energy_window);
@@ -475,6 +479,20 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
             state.relax_wall_s += seconds_since(start);
             if (!failure.empty()) {
                 break;
+            }
+            if (physics.settle_energy_fraction > 0.0) {
+                // The early end rule (a fast-path knob), sampled at block ends.
+                const std::uint64_t signature = contact_graph_signature(system.contacts());
+                if (state.relax_stable_since_step == 0 ||
+                    signature != state.relax_graph_signature) {
+                    state.relax_graph_signature = signature;
+                    state.relax_stable_since_step = system.steps();
+                } else if (system.steps() - state.relax_stable_since_step >= stable_steps &&
+                           internal_kinetic_energy_erg(system.particles()) < energy_limit) {
+                    settled_early = true;
+                    state.relax_steps_total = system.steps();
+                    break;
+                }
             }
             if (stop_requested(control)) {
                 save();
@@ -511,6 +529,8 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
                                  " after 3 halvings of dt: " + failure);
         }
         ++state.relax_dt_retries;
+        state.relax_stable_since_step = 0;
+        state.relax_graph_signature = 0;
         state.particles = state.relax_start_particles;
         state.contacts = state.relax_start_contacts;
         state.relax_steps_done = 0;

@@ -67,15 +67,29 @@ double internal_kinetic_energy_erg(const ParticleState& p) {
             }
         }
     }
-    const double rigid =
-        0.5 * mass * dot(v_cm, v_cm) + 0.5 * dot(angular, solve(j, angular));
+    const double rigid = 0.5 * mass * dot(v_cm, v_cm) + 0.5 * dot(angular, solve(j, angular));
     return std::max(0.0, total - rigid);
+}
+
+std::uint64_t contact_graph_signature(const ContactList& contacts) {
+    std::uint64_t signature = 0xcbf29ce484222325ULL ^ contacts.size();
+    for (const Contact& c : contacts) {
+        signature =
+            (signature ^ ((static_cast<std::uint64_t>(c.a) << 32) | c.b)) * 0x100000001b3ULL;
+    }
+    return signature;
+}
+
+double settle_energy_limit_erg(const PhysicsParameters& physics, double r_min_cm) {
+    return physics.settle_energy_fraction *
+           std::abs(vdw_potential_erg(r_min_cm, r_min_cm, physics.h_min_cm, physics.hamaker_erg,
+                                      physics.h_min_cm));
 }
 
 SettleRule::SettleRule(const PhysicsParameters& physics, double r_min_cm, double dt_s)
     : enabled_(physics.settle_energy_fraction > 0.0) {
-    binding_energy_erg_ = std::abs(
-        vdw_potential_erg(r_min_cm, r_min_cm, physics.h_min_cm, physics.hamaker_erg, physics.h_min_cm));
+    binding_energy_erg_ = std::abs(vdw_potential_erg(r_min_cm, r_min_cm, physics.h_min_cm,
+                                                     physics.hamaker_erg, physics.h_min_cm));
     energy_limit_erg_ = physics.settle_energy_fraction * binding_energy_erg_;
     min_contact_steps_ = static_cast<std::uint64_t>(std::ceil(physics.min_contact_time_s / dt_s));
     stable_steps_ = static_cast<std::uint64_t>(std::ceil(physics.stable_time_s / dt_s));
@@ -86,12 +100,9 @@ bool SettleRule::settled(std::uint64_t step, const ParticleState& particles,
     if (!enabled_) {
         return false;
     }
-    // The contact graph's signature (contacts are sorted by (a, b)).
-    std::uint64_t signature = 0xcbf29ce484222325ULL ^ contacts.size();
+    const std::uint64_t signature = contact_graph_signature(contacts);
     bool projectile_touches = false;
     for (const Contact& c : contacts) {
-        signature = (signature ^ ((static_cast<std::uint64_t>(c.a) << 32) | c.b)) *
-                    0x100000001b3ULL;
         projectile_touches = projectile_touches || c.a == projectile || c.b == projectile;
     }
     if (!have_graph_ || signature != graph_signature_) {

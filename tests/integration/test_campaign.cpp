@@ -396,12 +396,16 @@ compute = ["anc", "p_fes"]
     const auto again = testing::run_dustgrow("campaign run " + unstable + " --archive " + archive);
     EXPECT_NE(again.out.find("0 run now"), std::string::npos) << again.out;
 
-    // retries = 0: a task in flight when its (only) process is killed fails.
+    // retries = 0: a task in flight when its (only) process is killed, before
+    // any checkpoint of it (--checkpoint-s 1000), fails. (With checkpoint
+    // progress a kill costs no retry: the ledger tests cover that.)
     std::string text = testing::read_file(*manifest_);
     text.replace(text.find("seed = 7"), 8, "seed = 7\nretries = 0");
     const std::string fragile = write_manifest(*dir_, "fragile.toml", text);
     const std::string crashed = *dir_ + "/crashed.h5";
-    const pid_t pid = spawn_shell(run_line(0, fragile, crashed), *dir_ + "/crashed.log");
+    const pid_t pid = spawn_shell(std::string(DUSTGROW_EXECUTABLE) + " campaign run " + fragile +
+                                      " --archive " + crashed + " --checkpoint-s 1000",
+                                  *dir_ + "/crashed.log");
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
     ::kill(pid, SIGKILL);
     wait_status(pid);
@@ -420,7 +424,9 @@ compute = ["anc", "p_fes"]
             EXPECT_EQ(t.result.crash_retries, 1u);
         }
     }
-    EXPECT_EQ(crash_failures, 1u);
+    // The one task in flight at the kill (none if it fell between two tasks).
+    EXPECT_LE(at_kill.crashes.size(), 1u);
+    EXPECT_EQ(crash_failures, at_kill.crashes.size());
 }
 
 TEST_F(Campaign, TornArchiveIsRebuiltForeignFileIsUntouched) {

@@ -116,9 +116,16 @@ TEST(Ledger, StartsWithoutAnEndAreCrashes) {
         ledger.record_run("m", "s", 1);
         ledger.record_started(7, 0); // dies again
     }
+    {
+        Ledger ledger = Ledger::open(path, "p", "c");
+        ledger.record_run("m", "s", 1);
+        ledger.record_started(7, 0);
+        ledger.record_progress(7, 3); // a checkpoint, then the job is killed
+    }
     const LedgerState s = Ledger::read(path);
-    EXPECT_EQ(s.crashes.at(7), 2u);
-    EXPECT_EQ(s.starts.at(7), 2u);
+    EXPECT_EQ(s.crashes.at(7), 2u); // the kill after progress costs no retry
+    EXPECT_EQ(s.interruptions.at(7), 1u);
+    EXPECT_EQ(s.starts.at(7), 3u);
 }
 
 TEST(Ledger, TornTailIsCutAndCorruptionIsRefused) {

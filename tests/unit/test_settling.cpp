@@ -2,11 +2,13 @@
 // The early end rule of the settle window (a fast-path knob): the internal
 // kinetic energy against closed forms, and constructed cases in which the rule
 // must not fire (projectile unbound, contact graph changing, energy high).
+#include "dustgrow/archive/aggregate_file.hpp"
 #include "dustgrow/growth/growth.hpp"
 #include "dustgrow/growth/settling.hpp"
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 
 namespace dustgrow {
@@ -16,8 +18,8 @@ constexpr double rho = 2.25;
 
 TEST(Settling, InternalEnergyOfRigidMotionIsZero) {
     ParticleState p;
-    const Vec3 positions[] = {{0, 0, 0}, {2e-5, 0, 0}, {2e-5, 2e-5, 0}, {1e-5, 3e-5, 1.5e-5},
-                              {-1e-5, 1e-5, 2e-5}};
+    const Vec3 positions[] = {
+        {0, 0, 0}, {2e-5, 0, 0}, {2e-5, 2e-5, 0}, {1e-5, 3e-5, 1.5e-5}, {-1e-5, 1e-5, 2e-5}};
     const double radii[] = {1e-5, 1e-5, 0.8e-5, 1.2e-5, 0.9e-5};
     const Vec3 v{1.0, -2.0, 0.5};
     const Vec3 w{3e4, -2e4, 5e4};
@@ -155,6 +157,59 @@ TEST(Settling, GrowthWithTheRuleIsConnectedReproducibleAndCheaper) {
         EXPECT_EQ(early.particles.x[i], again.particles.x[i]);
         EXPECT_EQ(early.particles.y[i], again.particles.y[i]);
         EXPECT_EQ(early.particles.z[i], again.particles.z[i]);
+    }
+}
+
+} // namespace
+} // namespace dustgrow
+
+namespace dustgrow {
+namespace {
+
+// The rule in the relaxation: it ends before relax_time_s, and a stop in the
+// middle of the relaxation continues (through the aggregate file) to the
+// same bits as an uninterrupted run.
+TEST(Settling, RelaxationEndsEarlyAndResumesBitIdentically) {
+    GrowthParameters p;
+    p.n_monomers = 5;
+    p.temperature_K = 3.0;
+    p.physics.settle_time_s = 5e-5;
+    p.physics.relax_time_s = 2e-3;
+    p.physics.settle_energy_fraction = 0.01;
+    GrowthState whole = start_growth(p);
+    ASSERT_EQ(continue_growth(whole, GrowthControl{}), GrowthStatus::complete);
+    GrowthParameters fixed_parameters = p;
+    fixed_parameters.physics.settle_energy_fraction = 0.0;
+    GrowthState fixed = start_growth(fixed_parameters);
+    ASSERT_EQ(continue_growth(fixed, GrowthControl{}), GrowthStatus::complete);
+    EXPECT_LT(whole.relax_steps_done, fixed.relax_steps_done / 2);
+    EXPECT_EQ(whole.relax_steps_done, whole.relax_steps_total);
+    EXPECT_GT(whole.relax_stable_since_step, 0u);
+
+    // The same growth, stopped a few blocks into the relaxation.
+    std::atomic<bool> stop{false};
+    GrowthState part = start_growth(p);
+    GrowthControl control;
+    control.stop_requested = &stop;
+    int relaxing_polls = 0;
+    const GrowthState* watched = &part;
+    control.poll = [&] {
+        if (watched->phase == GrowthPhase::relaxing && ++relaxing_polls == 3) {
+            stop.store(true);
+        }
+    };
+    ASSERT_EQ(continue_growth(part, control), GrowthStatus::stopped);
+    ASSERT_EQ(part.phase, GrowthPhase::relaxing);
+    ASSERT_GT(part.relax_steps_done, 0u);
+    GrowthState resumed = read_growth_image(growth_file_image(part, {}), "part");
+    EXPECT_EQ(resumed.relax_stable_since_step, part.relax_stable_since_step);
+    EXPECT_EQ(resumed.relax_graph_signature, part.relax_graph_signature);
+    ASSERT_EQ(continue_growth(resumed, GrowthControl{}), GrowthStatus::complete);
+    EXPECT_EQ(resumed.relax_steps_done, whole.relax_steps_done);
+    for (std::size_t i = 0; i < whole.particles.size(); ++i) {
+        EXPECT_EQ(resumed.particles.x[i], whole.particles.x[i]);
+        EXPECT_EQ(resumed.particles.y[i], whole.particles.y[i]);
+        EXPECT_EQ(resumed.particles.z[i], whole.particles.z[i]);
     }
 }
 

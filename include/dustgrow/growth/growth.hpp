@@ -65,6 +65,11 @@ struct GrowthState {
     double relax_energy_start_erg = 0.0;
     /// Halvings of the relaxation's dt after numerical failures.
     std::uint32_t relax_dt_retries = 0;
+    /// The early end rule during relaxation (settle_energy_fraction > 0),
+    /// sampled every 1024 steps: the contact graph's signature and the step
+    /// since which it is unchanged (0: not sampled yet).
+    std::uint64_t relax_graph_signature = 0;
+    std::uint64_t relax_stable_since_step = 0;
     /// The aggregate (at rest) and contacts when the relaxation started: a
     /// failed relaxation is redone from here.
     ParticleState relax_start_particles;

@@ -8,7 +8,9 @@
 /// and the internal kinetic energy (after removing the aggregate's rigid
 /// translation and rotation) is below settle_energy_fraction of one contact's
 /// binding energy |U_vdW(h_min)| between the smallest monomers. The fixed
-/// window stays the upper bound.
+/// window stays the upper bound. The final relaxation uses the same limits
+/// (without the projectile condition), sampled every 1024 steps, with its
+/// state in GrowthState so that it resumes exactly.
 
 #include "dustgrow/dem/force_loop.hpp"
 #include "dustgrow/dem/particles.hpp"
@@ -24,6 +26,13 @@ namespace dustgrow {
 /// ½ M V² + ½ Lᵀ J⁻¹ L with J the inertia tensor of the spheres. Zero for a
 /// rigidly moving aggregate; never negative (clamped at round-off).
 double internal_kinetic_energy_erg(const ParticleState& particles);
+
+/// A hash of the contact graph (the sorted pair list).
+std::uint64_t contact_graph_signature(const ContactList& contacts);
+
+/// The energy limit of the rule: settle_energy_fraction × |U_vdW(h_min)|
+/// between two monomers of radius r_min.
+double settle_energy_limit_erg(const PhysicsParameters& physics, double r_min_cm);
 
 class SettleRule {
 public:
