@@ -7,7 +7,8 @@ add_library(dustgrow_core STATIC
     core/error.cpp
     core/random.cpp
     core/json.cpp
-    core/text.cpp)
+    core/text.cpp
+    core/time.cpp)
 target_include_directories(dustgrow_core PUBLIC
     "${PROJECT_SOURCE_DIR}/include"
     "${PROJECT_BINARY_DIR}/generated/include")

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `dustgrow campaign`: validate, run, summary, status (campaign.md).
+#include "command_support.hpp"
 #include "commands.hpp"
 #include "slurm_support.hpp"
 
@@ -10,6 +11,7 @@
 #include "dustgrow/campaign/serialize.hpp"
 #include "dustgrow/core/json.hpp"
 #include "dustgrow/core/text.hpp"
+#include "dustgrow/core/time.hpp"
 
 #include <atomic>
 #include <chrono>
@@ -197,11 +199,6 @@ int run_summary(const CampaignOptions& o) {
     return exit_ok;
 }
 
-double unix_now() {
-    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-        .count();
-}
-
 std::string age_text(double then) {
     const double age = unix_now() - then;
     char text[64];
@@ -264,10 +261,7 @@ LiveStatus status_from_archive(const CampaignArchive& a) {
         }
     }
     for (auto& [key, g] : groups) {
-        g.label = std::string(to_string(key.method)) + "/" +
-                  std::string(to_string(key.distribution)) +
-                  "/N=" + std::to_string(key.n_monomers) +
-                  (key.temperature_K > 0 ? "/T=" + format_exact(key.temperature_K) + "K" : "");
+        g.label = group_label(key);
         g.pending = g.total - g.done - g.failed;
         s.total += g.total;
         s.done += g.done;
@@ -360,17 +354,16 @@ int run_status(const CampaignOptions& o) {
             live.pop_back(); // reopen the object to add the archive, SLURM and summary
             std::string slurm = "null";
             if (!ids.empty()) {
-                std::string list = "[";
-                for (std::size_t i = 0; i < jobs.size(); ++i) {
+                std::vector<std::string> list;
+                for (const SlurmJob& job : jobs) {
                     JsonObject j;
-                    j.string("id", jobs[i].id).string("state", jobs[i].state);
-                    j.string("detail", jobs[i].detail);
-                    list += (i ? "," : "") + j.str();
+                    j.string("id", job.id).string("state", job.state).string("detail", job.detail);
+                    list.push_back(j.str());
                 }
                 JsonObject sl;
                 sl.boolean("reachable", unreachable.empty());
                 sl.optional_string("why_not", unreachable);
-                sl.raw("jobs", list + "]");
+                sl.raw("jobs", json_array(list));
                 slurm = sl.str();
             }
             std::printf("%s,\"archive\":%s,\"archive_updated_unix\":%s,\"slurm\":%s,"
@@ -620,23 +613,19 @@ int run_diff(const CampaignOptions& o) {
     return exit_failure;
 }
 
+/// run_reporting_errors, with a bad manifest or archive as bad input too
+/// (nothing was run).
 int reporting(const std::string& name, const std::function<int()>& body) {
-    try {
-        return body();
-    } catch (const ManifestError& e) {
-        std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
-        return exit_bad_input;
-    } catch (const ArchiveError& e) {
-        std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
-        return exit_bad_input;
-    } catch (const InputError& e) {
-        std::fprintf(stderr, "%s: %s = %s is outside the allowed range %s\n", name.c_str(),
-                     e.parameter().c_str(), e.value().c_str(), e.allowed().c_str());
-        return exit_bad_input;
-    } catch (const Error& e) {
-        std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
-        return exit_failure;
-    }
+    return run_reporting_errors(name, {}, [&] {
+        try {
+            return body();
+        } catch (const ManifestError& e) {
+            std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+        } catch (const ArchiveError& e) {
+            std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+        }
+        return static_cast<int>(exit_bad_input);
+    });
 }
 
 } // namespace

@@ -11,10 +11,14 @@ namespace {
 
 const std::map<std::string, std::string>& physics_option_names() {
     static const std::map<std::string, std::string> names = {
-        {"hamaker_erg", "--hamaker-erg"},   {"h_min_cm", "--h-min-cm"},
-        {"mu_slide", "--mu-slide"},         {"mu_roll", "--mu-roll"},
-        {"k_out_over_k_in", "--k-ratio"},   {"stiffness_const", "--stiffness-const"},
-        {"dt_factor", "--dt-factor"},       {"settle_time_s", "--settle-time-s"},
+        {"hamaker_erg", "--hamaker-erg"},
+        {"h_min_cm", "--h-min-cm"},
+        {"mu_slide", "--mu-slide"},
+        {"mu_roll", "--mu-roll"},
+        {"k_out_over_k_in", "--k-ratio"},
+        {"stiffness_const", "--stiffness-const"},
+        {"dt_factor", "--dt-factor"},
+        {"settle_time_s", "--settle-time-s"},
         {"relax_time_s", "--relax-time-s"},
         {"settle_energy_fraction", "--settle-energy-fraction"},
         {"min_contact_time_s", "--min-contact-time-s"},

@@ -5,6 +5,7 @@
 
 #include "dustgrow/archive/aggregate_file.hpp"
 #include "dustgrow/core/text.hpp"
+#include "dustgrow/core/time.hpp"
 #include "dustgrow/growth/growth.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>

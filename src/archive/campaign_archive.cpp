@@ -5,13 +5,13 @@
 #include "hdf5_support.hpp"
 
 #include "dustgrow/config.hpp"
+#include "dustgrow/core/time.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
-#include <sys/stat.h>
 
 namespace dustgrow {
 
@@ -71,8 +71,7 @@ void write_task(const hdf5::File& f, const ArchivedTask& t) {
             const hsize_t count = frame.radii_cm.size();
             hdf5::write_doubles(f, k + "/positions_cm", frame.positions_cm, {count, 3}, "cm",
                                 "monomer centres after this collision");
-            hdf5::write_doubles(f, k + "/radii_cm", frame.radii_cm, {count}, "cm",
-                                "monomer radii");
+            hdf5::write_doubles(f, k + "/radii_cm", frame.radii_cm, {count}, "cm", "monomer radii");
         }
     }
     const std::string m = g + "/metrics";
@@ -135,11 +134,6 @@ void write_summary(const hdf5::File& f, const Summary& s) {
     hdf5::write_doubles(f, "/summary/se", se, {rows}, "", "standard error sd/sqrt(n)");
 }
 
-bool file_exists(const std::string& path) {
-    struct stat info {};
-    return ::stat(path.c_str(), &info) == 0;
-}
-
 } // namespace
 
 void write_campaign_archive(const std::string& path, const CampaignHeader& header,
@@ -164,10 +158,7 @@ void write_campaign_archive(const std::string& path, const CampaignHeader& heade
         hdf5::set_attribute(f, "/", "manifest_source", header.manifest_source);
         hdf5::set_attribute(f, "/", "physics_text", header.physics_text);
         hdf5::set_attribute(f, "/", "tasks_total", header.tasks_total);
-        hdf5::set_attribute(
-            f, "/", "updated_unix",
-            std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-                .count());
+        hdf5::set_attribute(f, "/", "updated_unix", unix_now());
         hdf5::create_group(f, "/tasks");
         for (const ArchivedTask* t : sorted) {
             write_task(f, *t);
@@ -182,7 +173,7 @@ void write_campaign_archive(const std::string& path, const CampaignHeader& heade
 }
 
 ArchiveKind inspect_campaign_archive(const std::string& path, std::string* detail) {
-    if (!file_exists(path)) {
+    if (!std::filesystem::exists(path)) {
         return ArchiveKind::missing;
     }
     try {

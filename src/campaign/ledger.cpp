@@ -3,9 +3,9 @@
 
 #include "dustgrow/campaign/serialize.hpp"
 #include "dustgrow/core/hash.hpp"
+#include "dustgrow/core/time.hpp"
 
 #include <cerrno>
-#include <chrono>
 #include <cstring>
 #include <fcntl.h>
 #include <fstream>
@@ -22,11 +22,6 @@ namespace {
 constexpr char magic[] = "DGLEDG01";
 constexpr std::size_t magic_size = 8;
 constexpr std::size_t record_overhead = 4 + 1 + 8;
-
-double unix_now() {
-    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-        .count();
-}
 
 std::uint64_t checksum(std::uint8_t type, std::string_view payload) {
     std::string text(1, static_cast<char>(type));

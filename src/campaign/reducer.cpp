@@ -149,17 +149,6 @@ std::optional<double> temperature_value(double temperature_K) {
     return temperature_K == 0.0 ? std::nullopt : std::optional<double>(temperature_K);
 }
 
-std::string json_array(const std::vector<std::string>& objects) {
-    std::string out = "[";
-    for (std::size_t i = 0; i < objects.size(); ++i) {
-        if (i > 0) {
-            out += ", ";
-        }
-        out += objects[i];
-    }
-    return out + "]";
-}
-
 long long as_integer(std::uint64_t value) {
     return static_cast<long long>(value);
 }

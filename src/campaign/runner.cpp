@@ -9,6 +9,7 @@
 #include "dustgrow/campaign/task_runner.hpp"
 #include "dustgrow/core/json.hpp"
 #include "dustgrow/core/text.hpp"
+#include "dustgrow/core/time.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -23,6 +24,7 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <sstream>
@@ -128,13 +130,6 @@ LiveStatus decode_live_status(const std::string& bytes) {
 }
 
 std::string to_json(const LiveStatus& s) {
-    const auto join = [](const std::vector<std::string>& items) {
-        std::string out = "[";
-        for (std::size_t i = 0; i < items.size(); ++i) {
-            out += (i ? "," : "") + items[i];
-        }
-        return out + "]";
-    };
     std::vector<std::string> groups;
     for (const LiveStatus::Group& g : s.groups) {
         JsonObject o;
@@ -182,9 +177,9 @@ std::string to_json(const LiveStatus& s) {
     o.integer("tasks_run_this_session", static_cast<long long>(s.run_now));
     o.number("throughput_tasks_per_hour", s.throughput_per_hour);
     o.number("eta_s", s.eta_s);
-    o.raw("groups", join(groups));
-    o.raw("workers", join(workers));
-    o.raw("failures", join(failures));
+    o.raw("groups", json_array(groups));
+    o.raw("workers", json_array(workers));
+    o.raw("failures", json_array(failures));
     return o.str();
 }
 
@@ -206,11 +201,6 @@ enum Tag : int {
     tag_reduce_request = 11, // master → reducer: send the summary
     tag_reduce_summary = 12, // reducer → master: Summary
 };
-
-double unix_now() {
-    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-        .count();
-}
 
 double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
@@ -262,16 +252,6 @@ bool process_alive(long pid) {
     return true;
 }
 
-std::string group_label(const GroupKey& g) {
-    std::string label = std::string(to_string(g.method)) + "/" +
-                        std::string(to_string(g.distribution)) +
-                        "/N=" + std::to_string(g.n_monomers);
-    if (g.temperature_K > 0) {
-        label += "/T=" + format_exact(g.temperature_K) + "K";
-    }
-    return label;
-}
-
 /// What an archive must have been made with to be extended by this
 /// manifest: physics and metric settings, and the campaign seed.
 std::string campaign_identity_text(const Manifest& m) {
@@ -298,13 +278,35 @@ public:
     }
     void set() { flag_.store(true); }
     const std::atomic<bool>* flag() const { return &flag_; }
-    bool by_deadline() const { return deadline_ && Clock::now() >= *deadline_; }
 
 private:
     const std::atomic<bool>* signal_;
     std::optional<Clock::time_point> deadline_;
     std::atomic<bool> flag_{false};
 };
+
+/// What every task run gets: threads, trajectory, checkpoint interval, the
+/// stop flag, and a poll that (at most every 50 ms) checks signals and the
+/// deadline and then does `also`.
+TaskRunControl task_control(const CampaignRunOptions& options, bool trajectory, StopWatch& stop,
+                            std::function<void()> also = {}) {
+    TaskRunControl control;
+    control.threads = options.threads;
+    control.record_trajectory = trajectory;
+    control.checkpoint_interval_s = options.checkpoint_interval_s;
+    control.stop_requested = stop.flag();
+    control.poll = [&stop, also = std::move(also), last = Clock::now()]() mutable {
+        if (seconds_since(last) < 0.05) {
+            return;
+        }
+        last = Clock::now();
+        stop.check();
+        if (also) {
+            also();
+        }
+    };
+    return control;
+}
 
 // ---------------------------------------------------------------------------
 // The reducer role.
@@ -374,22 +376,11 @@ bool worker_loop(Comm& comm, const std::vector<Task>& tasks, bool trajectory,
         if (found == by_id.end()) {
             throw Error("internal error: the master sent unknown task " + task_id_text(id));
         }
-        TaskRunControl control;
-        control.threads = options.threads;
-        control.record_trajectory = trajectory;
-        control.checkpoint_interval_s = options.checkpoint_interval_s;
-        control.stop_requested = stop.flag();
-        auto last_poll = Clock::now();
-        control.poll = [&] {
-            if (seconds_since(last_poll) < 0.05) {
-                return;
-            }
-            last_poll = Clock::now();
-            stop.check();
+        TaskRunControl control = task_control(options, trajectory, stop, [&] {
             if (comm.poll(0, tag_stop)) {
                 stop.set();
             }
-        };
+        });
         control.checkpoint = [&](const std::string& bytes, std::uint32_t done) {
             ByteWriter out;
             out.u64(id);
@@ -904,18 +895,7 @@ void Master::run_inline() {
         const std::uint64_t id = task.id;
         const std::uint32_t resumes = resumes_of(id);
         started(task, 0);
-        TaskRunControl control;
-        control.threads = options_.threads;
-        control.record_trajectory = manifest_.trajectory;
-        control.checkpoint_interval_s = options_.checkpoint_interval_s;
-        control.stop_requested = stop_.flag();
-        auto last_poll = Clock::now();
-        control.poll = [&] {
-            if (seconds_since(last_poll) >= 0.05) {
-                last_poll = Clock::now();
-                stop_.check();
-            }
-        };
+        TaskRunControl control = task_control(options_, manifest_.trajectory, stop_);
         control.checkpoint = [&](const std::string& image, std::uint32_t collisions) {
             checkpoint(id, image, collisions);
             maintain(false);

@@ -108,4 +108,14 @@ Task make_task(const TaskCoordinates& coordinates, const PhysicsParameters& phys
     return task;
 }
 
+std::string group_label(const GroupKey& g) {
+    std::string label = std::string(to_string(g.method)) + "/" +
+                        std::string(to_string(g.distribution)) +
+                        "/N=" + std::to_string(g.n_monomers);
+    if (g.temperature_K > 0) {
+        label += "/T=" + format_exact(g.temperature_K) + "K";
+    }
+    return label;
+}
+
 } // namespace dustgrow::campaign

@@ -8,6 +8,17 @@
 
 namespace dustgrow {
 
+std::string json_array(const std::vector<std::string>& items) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < items.size(); ++i) {
+        if (i > 0) {
+            out += ", ";
+        }
+        out += items[i];
+    }
+    return out + "]";
+}
+
 std::string json_quote(std::string_view text) {
     std::string out = "\"";
     for (const char ch : text) {

@@ -1,22 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "dustgrow/core/text.hpp"
 
-#include <cmath>
-#include <cstdio>
 #include <sstream>
 
 namespace dustgrow {
-
-std::string clock_text(double seconds) {
-    if (!std::isfinite(seconds) || seconds < 0) {
-        return "--:--:--";
-    }
-    const auto total = static_cast<long long>(seconds + 0.5);
-    char text[32];
-    std::snprintf(text, sizeof text, "%02lld:%02lld:%02lld", total / 3600, (total / 60) % 60,
-                  total % 60);
-    return text;
-}
 
 std::string first_difference(const std::string& stored, const std::string& requested) {
     std::istringstream a(stored);

@@ -150,9 +150,7 @@ public:
                  std::optional<double> energy_start_erg = std::nullopt)
         : r_min_(system.particles().radius_range().first)
         , energy_start_(energy_start_erg ? *energy_start_erg : system.energy().lower_bound())
-        , energy_tolerance_(1e-3 *
-                            std::abs(vdw_potential_erg(r_min_, r_min_, physics.h_min_cm,
-                                                       physics.hamaker_erg, physics.h_min_cm)))
+        , energy_tolerance_(1e-3 * contact_binding_energy_erg(physics, r_min_))
         , energy_last_(system.energy().lower_bound()) {}
 
     static constexpr std::uint64_t energy_window = 1024;
@@ -464,7 +462,8 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
             state.relax_steps_done = system.steps();
         };
         const auto [r_min, r_max] = state.particles.radius_range();
-        const double energy_limit = settle_energy_limit_erg(physics, r_min);
+        const double energy_limit =
+            physics.settle_energy_fraction * contact_binding_energy_erg(physics, r_min);
         const auto stable_steps = static_cast<std::uint64_t>(std::ceil(physics.stable_time_s / dt));
         std::string failure;
         bool settled_early = false;

@@ -80,16 +80,14 @@ std::uint64_t contact_graph_signature(const ContactList& contacts) {
     return signature;
 }
 
-double settle_energy_limit_erg(const PhysicsParameters& physics, double r_min_cm) {
-    return physics.settle_energy_fraction *
-           std::abs(vdw_potential_erg(r_min_cm, r_min_cm, physics.h_min_cm, physics.hamaker_erg,
+double contact_binding_energy_erg(const PhysicsParameters& physics, double r_min_cm) {
+    return std::abs(vdw_potential_erg(r_min_cm, r_min_cm, physics.h_min_cm, physics.hamaker_erg,
                                       physics.h_min_cm));
 }
 
 SettleRule::SettleRule(const PhysicsParameters& physics, double r_min_cm, double dt_s)
     : enabled_(physics.settle_energy_fraction > 0.0) {
-    binding_energy_erg_ = std::abs(vdw_potential_erg(r_min_cm, r_min_cm, physics.h_min_cm,
-                                                     physics.hamaker_erg, physics.h_min_cm));
+    binding_energy_erg_ = contact_binding_energy_erg(physics, r_min_cm);
     energy_limit_erg_ = physics.settle_energy_fraction * binding_energy_erg_;
     min_contact_steps_ = static_cast<std::uint64_t>(std::ceil(physics.min_contact_time_s / dt_s));
     stable_steps_ = static_cast<std::uint64_t>(std::ceil(physics.stable_time_s / dt_s));

@@ -39,6 +39,8 @@ struct GroupKey {
 inline GroupKey group_of(const TaskCoordinates& c) {
     return {c.method, c.distribution, c.n_monomers, c.temperature_K};
 }
+/// "collision/lognormal/N=30/T=3K" (no T part when not applicable).
+std::string group_label(const GroupKey& group);
 
 struct Task {
     TaskCoordinates coordinates;

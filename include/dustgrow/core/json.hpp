@@ -28,6 +28,9 @@ private:
     std::string body_;
 };
 
+/// A JSON array of already written values (objects, quoted strings).
+std::string json_array(const std::vector<std::string>& items);
+
 /// `text` as a JSON string literal, quotes included.
 std::string json_quote(std::string_view text);
 

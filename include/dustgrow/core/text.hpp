@@ -5,10 +5,6 @@
 
 namespace dustgrow {
 
-/// "HH:MM:SS" for a duration in seconds; "--:--:--" when it is negative or
-/// not finite (unknown).
-std::string clock_text(double seconds);
-
 /// The first line in which two texts (canonical parameter texts, say) differ,
 /// as "stored 'A', requested 'B'" ("(nothing)" past the end of one); empty
 /// when they are equal.

@@ -30,9 +30,10 @@ double internal_kinetic_energy_erg(const ParticleState& particles);
 /// A hash of the contact graph (the sorted pair list).
 std::uint64_t contact_graph_signature(const ContactList& contacts);
 
-/// The energy limit of the rule: settle_energy_fraction × |U_vdW(h_min)|
-/// between two monomers of radius r_min.
-double settle_energy_limit_erg(const PhysicsParameters& physics, double r_min_cm);
+/// One contact's binding energy |U_vdW(h_min)| between two monomers of
+/// radius r_min: the scale of the rule's energy limit (× settle_energy_fraction)
+/// and of the failure watch's energy-jump tolerance.
+double contact_binding_energy_erg(const PhysicsParameters& physics, double r_min_cm);
 
 class SettleRule {
 public:
