@@ -36,6 +36,7 @@ add_library(dustgrow_growth STATIC
     growth/parameters.cpp
     growth/sampling.cpp
     growth/settling.cpp
+    growth/approach.cpp
     growth/growth.cpp)
 target_link_libraries(dustgrow_growth PUBLIC dustgrow_dem)
 

@@ -21,6 +21,7 @@ struct CollideOptions {
     TwoBodySetup setup;
     double time_s = 0.0;
     bool json = false;
+    std::string profile = "paper";
 };
 
 /// Library parameter names as the user typed them on this command line.
@@ -53,9 +54,11 @@ void print_table(const TwoBodyResult& r) {
     row("energy_drift_rel", format_exact(r.energy_drift_rel), "of the initial kinetic energy");
 }
 
-std::string to_json(const TwoBodyResult& r) {
+std::string to_json(const TwoBodyResult& r, const PhysicsParameters& knobs) {
     JsonObject o;
-    o.number("dt_s", r.dt_s)
+    o.string("profile", profile_name(knobs))
+        .number("dt_factor", knobs.dt_factor)
+        .number("dt_s", r.dt_s)
         .integer("steps", static_cast<long long>(r.steps))
         .number("k_in_dyn_cm", r.k_in_dyn_cm)
         .number("k_out_dyn_cm", r.k_out_dyn_cm)
@@ -89,6 +92,7 @@ CommandAction add_collide_command(CLI::App& app) {
                     "simulated time (s); default: until the monomers separate for good, or "
                     "5e-4 s after first contact");
     add_physics_options(*cmd, p);
+    add_profile_option(*cmd, options->profile);
     cmd->add_option("--threads", s.threads, "OpenMP threads of the force loop")
         ->capture_default_str();
     cmd->add_flag("--json", options->json, "print one JSON object instead of a table");
@@ -102,10 +106,14 @@ CommandAction add_collide_command(CLI::App& app) {
             setup.time_s = options->time_s;
         }
         return run_reporting_errors("dustgrow collide", option_names(), [&] {
+            resolve_profile(*cmd, options->profile, setup.physics);
             const TwoBodyResult result = run_two_body(setup);
+            const PhysicsParameters& k = setup.physics;
             if (options->json) {
-                std::printf("%s\n", to_json(result).c_str());
+                std::printf("%s\n", to_json(result, k).c_str());
             } else {
+                std::printf("profile %s (dt_factor %s)\n", std::string(profile_name(k)).c_str(),
+                            format_exact(k.dt_factor).c_str());
                 print_table(result);
             }
             return static_cast<int>(exit_ok);

@@ -23,6 +23,9 @@ const std::map<std::string, std::string>& physics_option_names() {
         {"settle_energy_fraction", "--settle-energy-fraction"},
         {"min_contact_time_s", "--min-contact-time-s"},
         {"stable_time_s", "--stable-time-s"},
+        {"vdw_cutoff_radii", "--vdw-cutoff-radii"},
+        {"approach_tolerance", "--approach-tolerance"},
+        {"profile", "--profile"},
     };
     return names;
 }
@@ -42,7 +45,55 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
         ->capture_default_str();
     cmd.add_option("--stiffness-const", p.stiffness_const, "stiffness factor k_C")
         ->capture_default_str();
-    cmd.add_option("--dt-factor", p.dt_factor, "time step factor f_dt")->capture_default_str();
+    cmd.add_option("--dt-factor", p.dt_factor, "time step factor f_dt (accuracy knob)")
+        ->capture_default_str();
+    cmd.add_option("--settle-energy-fraction", p.settle_energy_fraction,
+                   "accuracy knob: end a collision's settle window (and the relaxation) early "
+                   "once the internal kinetic energy is below this fraction of one contact's "
+                   "binding energy and the contacts are stable; 0 = off, the paper")
+        ->capture_default_str();
+    cmd.add_option("--min-contact-time-s", p.min_contact_time_s,
+                   "with --settle-energy-fraction: least time the projectile has touched (s)")
+        ->capture_default_str();
+    cmd.add_option("--stable-time-s", p.stable_time_s,
+                   "with --settle-energy-fraction: least time the contacts are unchanged (s)")
+        ->capture_default_str();
+    cmd.add_option("--vdw-cutoff-radii", p.vdw_cutoff_radii,
+                   "accuracy knob: no van der Waals force between monomers (other than the "
+                   "free projectile) beyond this surface gap in units of the larger radius; "
+                   "0 = off, the paper; else >= 1")
+        ->capture_default_str();
+    cmd.add_option("--approach-tolerance", p.approach_tolerance,
+                   "accuracy knob: start the projectile where the target's pull reaches this "
+                   "fraction of v^2/r0 (energy-conserving speed); 0 = off, the paper")
+        ->capture_default_str();
+}
+
+void add_profile_option(CLI::App& cmd, std::string& profile) {
+    cmd.add_option("--profile", profile,
+                   "accuracy profile: paper (physics.md, every knob off) or fast (the knobs "
+                   "docs/accuracy.md justifies); knob options given beside it override it")
+        ->capture_default_str();
+}
+
+void resolve_profile(const CLI::App& cmd, const std::string& profile, PhysicsParameters& p) {
+    PhysicsParameters preset = p;
+    apply_profile(preset, parse_profile(profile));
+    const PhysicsParameters given = p;
+    p = preset;
+    // Knobs typed on the command line win over the profile.
+    const std::pair<const char*, double PhysicsParameters::*> knobs[] = {
+        {"--dt-factor", &PhysicsParameters::dt_factor},
+        {"--settle-energy-fraction", &PhysicsParameters::settle_energy_fraction},
+        {"--min-contact-time-s", &PhysicsParameters::min_contact_time_s},
+        {"--stable-time-s", &PhysicsParameters::stable_time_s},
+        {"--vdw-cutoff-radii", &PhysicsParameters::vdw_cutoff_radii},
+        {"--approach-tolerance", &PhysicsParameters::approach_tolerance}};
+    for (const auto& [flag, member] : knobs) {
+        if (cmd.count(flag) > 0) {
+            p.*member = given.*member;
+        }
+    }
 }
 
 int report_input_error(const std::string& command, const InputError& e,

@@ -15,7 +15,17 @@ namespace dustgrow::app {
 /// Adds the physics overrides shared by collide and grow (--hamaker-erg,
 /// --h-min-cm, --mu-slide, --mu-roll, --k-ratio, --stiffness-const,
 /// --dt-factor); defaults are the paper profile.
+/// Also the accuracy knobs (--settle-energy-fraction, --min-contact-time-s,
+/// --stable-time-s, --vdw-cutoff-radii, --approach-tolerance).
 void add_physics_options(CLI::App& command, PhysicsParameters& physics);
+
+/// Adds --profile paper|fast (default paper).
+void add_profile_option(CLI::App& command, std::string& profile);
+
+/// After parsing: sets the knobs to the profile's, except those given on the
+/// command line. Throws InputError for an unknown profile.
+void resolve_profile(const CLI::App& command, const std::string& profile,
+                     PhysicsParameters& physics);
 
 /// Prints "COMMAND: OPTION = VALUE is outside the allowed range RANGE" for an
 /// InputError, naming the parameter as the user typed it (an option of

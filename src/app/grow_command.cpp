@@ -35,6 +35,7 @@ struct GrowOptions {
     GrowthParameters parameters;
     std::string method = "collision";
     std::string distribution = "constant";
+    std::string profile = "paper";
     std::string out;
     int threads = 1;
     bool no_relax = false;
@@ -85,6 +86,7 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
     p.method = parse_growth_method(o.method);
     p.distribution = parse_radius_distribution(o.distribution);
     p.relax = !o.no_relax;
+    resolve_profile(cmd, o.profile, p.physics);
     validate(p);
     if (o.threads < 1) {
         throw InputError("threads", std::to_string(o.threads), "[1, inf)");
@@ -145,6 +147,13 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
         state = start_growth(p);
     }
 
+    {
+        const PhysicsParameters& k = state.parameters.physics;
+        spdlog::info("profile {}: dt_factor {}, settle_energy_fraction {}, min_contact_time_s {}, "
+                     "stable_time_s {}, vdw_cutoff_radii {}, approach_tolerance {}",
+                     profile_name(k), k.dt_factor, k.settle_energy_fraction, k.min_contact_time_s,
+                     k.stable_time_s, k.vdw_cutoff_radii, k.approach_tolerance);
+    }
     RunProvenance provenance;
     provenance.threads = o.threads;
     const auto started = std::chrono::steady_clock::now();
@@ -272,21 +281,11 @@ CommandAction add_grow_command(CLI::App& app) {
                     "the full record in FILE.txt.h5)")
         ->required();
     add_physics_options(*cmd, p.physics);
+    add_profile_option(*cmd, o.profile);
     cmd->add_option("--settle-time-s", p.physics.settle_time_s,
                     "simulated time per collision after first contact (s)")
         ->capture_default_str();
     cmd->add_option("--relax-time-s", p.physics.relax_time_s, "final relaxation time (s)")
-        ->capture_default_str();
-    cmd->add_option("--settle-energy-fraction", p.physics.settle_energy_fraction,
-                    "fast-path knob: end a collision's settle window early once the internal "
-                    "kinetic energy is below this fraction of one contact's binding energy "
-                    "(and the contacts are stable); 0 = off, the paper")
-        ->capture_default_str();
-    cmd->add_option("--min-contact-time-s", p.physics.min_contact_time_s,
-                    "with --settle-energy-fraction: least time the projectile has touched (s)")
-        ->capture_default_str();
-    cmd->add_option("--stable-time-s", p.physics.stable_time_s,
-                    "with --settle-energy-fraction: least time the contacts are unchanged (s)")
         ->capture_default_str();
     cmd->add_option("--threads", o.threads, "OpenMP threads (results do not depend on it)")
         ->capture_default_str();

@@ -117,6 +117,9 @@ void write_parameters(const hdf5::File& f, const GrowthParameters& p) {
     hdf5::set_attribute(f, g, "settle_energy_fraction", x.settle_energy_fraction);
     hdf5::set_attribute(f, g, "min_contact_time_s", x.min_contact_time_s);
     hdf5::set_attribute(f, g, "stable_time_s", x.stable_time_s);
+    hdf5::set_attribute(f, g, "vdw_cutoff_radii", x.vdw_cutoff_radii);
+    hdf5::set_attribute(f, g, "approach_tolerance", x.approach_tolerance);
+    hdf5::set_attribute(f, g, "profile", std::string(profile_name(x)));
     hdf5::set_attribute(f, g, "canonical_text", canonical_text(p));
 }
 
@@ -150,6 +153,13 @@ GrowthParameters read_parameters(const hdf5::File& f) {
     x.settle_energy_fraction = hdf5::get_double(f, g, "settle_energy_fraction");
     x.min_contact_time_s = hdf5::get_double(f, g, "min_contact_time_s");
     x.stable_time_s = hdf5::get_double(f, g, "stable_time_s");
+    // Knobs newer than the format's first files: absent means off.
+    if (hdf5::has_attribute(f, g, "vdw_cutoff_radii")) {
+        x.vdw_cutoff_radii = hdf5::get_double(f, g, "vdw_cutoff_radii");
+    }
+    if (hdf5::has_attribute(f, g, "approach_tolerance")) {
+        x.approach_tolerance = hdf5::get_double(f, g, "approach_tolerance");
+    }
     if (hdf5::get_u64(f, g, "task_identity") != task_identity(p)) {
         throw ArchiveError(f.path + ": /parameters do not match their task identity (corrupt)");
     }
@@ -187,6 +197,12 @@ void write_collisions(const hdf5::File& f, const std::vector<CollisionRecord>& r
     hdf5::write_doubles(f, g + "/time_to_first_contact_s",
                         column(rows, &CollisionRecord::time_to_first_contact_s), {n}, "s",
                         "simulated time from launch to the projectile's first contact");
+    hdf5::write_doubles(f, g + "/approach_skipped_cm",
+                        column(rows, &CollisionRecord::approach_skipped_cm), {n}, "cm",
+                        "short approach: distance the start was moved along the line (0 = off)");
+    hdf5::write_doubles(f, g + "/approach_skipped_s",
+                        column(rows, &CollisionRecord::approach_skipped_s), {n}, "s",
+                        "short approach: the time the skipped stretch would have taken");
     hdf5::write_doubles(f, g + "/energy_change_erg",
                         column(rows, &CollisionRecord::energy_change_erg), {n}, "erg",
                         "E_low = KE + U_vdW + sum k_out delta^2/4 at the end of the accepted run "
@@ -228,11 +244,29 @@ std::vector<CollisionRecord> read_collisions(const hdf5::File& f) {
     if (steps.size() != n) {
         throw ArchiveError(f.path + ": " + g + "/steps has the wrong length");
     }
+    const bool short_approach = hdf5::exists(f, g + "/approach_skipped_s");
+    const auto skipped_cm =
+        short_approach ? doubles("approach_skipped_cm") : std::vector<double>(n, 0.0);
+    const auto skipped_s =
+        short_approach ? doubles("approach_skipped_s") : std::vector<double>(n, 0.0);
     std::vector<CollisionRecord> rows(n);
     for (std::size_t k = 0; k < n; ++k) {
-        rows[k] = {index[k],    radius[k], speed[k],     u1[k],      u2[k],
-                   attempts[k], misses[k], ejections[k], retries[k], steps[k],
-                   contact[k],  energy[k], wall[k]};
+        CollisionRecord& r = rows[k];
+        r.index = index[k];
+        r.projectile_radius_cm = radius[k];
+        r.speed_cm_s = speed[k];
+        r.offset_1_cm = u1[k];
+        r.offset_2_cm = u2[k];
+        r.attempts = attempts[k];
+        r.misses = misses[k];
+        r.ejections = ejections[k];
+        r.dt_retries = retries[k];
+        r.steps = steps[k];
+        r.time_to_first_contact_s = contact[k];
+        r.approach_skipped_cm = skipped_cm[k];
+        r.approach_skipped_s = skipped_s[k];
+        r.energy_change_erg = energy[k];
+        r.wall_s = wall[k];
     }
     return rows;
 }

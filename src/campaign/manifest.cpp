@@ -48,6 +48,8 @@ constexpr PhysicsField physics_fields[] = {
     {"settle_energy_fraction", &PhysicsParameters::settle_energy_fraction},
     {"min_contact_time_s", &PhysicsParameters::min_contact_time_s},
     {"stable_time_s", &PhysicsParameters::stable_time_s},
+    {"vdw_cutoff_radii", &PhysicsParameters::vdw_cutoff_radii},
+    {"approach_tolerance", &PhysicsParameters::approach_tolerance},
 };
 
 constexpr std::string_view top_level_tables[] = {"campaign", "physics", "grid",
@@ -484,14 +486,19 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
     }
     in.check_keys(*table, "[physics]", keys);
     if (const toml::node* node = table->get("profile")) {
-        constexpr std::string_view profiles[] = {"paper"};
-        m.profile = profiles[in.choice(*node, "physics.profile", profiles)];
+        // The profile sets the knobs; keys given beside it override them.
+        constexpr std::string_view profiles[] = {"paper", "fast"};
+        apply_profile(m.physics,
+                      parse_profile(profiles[in.choice(*node, "physics.profile", profiles)]));
     }
     for (const PhysicsField& f : physics_fields) {
         if (const toml::node* node = table->get(f.name)) {
             m.physics.*f.member = in.number_value(*node, "physics." + std::string(f.name));
         }
     }
+    // What is recorded: "paper" or "fast" when the knobs are exactly that
+    // profile's, "custom" otherwise.
+    m.profile = std::string(profile_name(m.physics));
     try {
         validate(m.physics);
     } catch (const InputError& e) {

@@ -87,6 +87,49 @@ void far_field_row(std::size_t count, double xi, double yi, double zi, double ri
     row_sum = {combine(sx), combine(sy), combine(sz)};
 }
 
+/// Row i of the far field over its neighbour list (ascending j > i, k = j − i − 1):
+/// the same expressions as far_field_row(), with pair k added to lane k mod
+/// lanes as there, so a list holding the whole row gives the same bits, and a
+/// pair absent from the list or beyond the cut-off adds nothing (x + ±0 = x:
+/// the sums start at +0 and never become −0). The result is the same for any
+/// list that holds every pair within the cut-off. near[t] < 0 marks list entry
+/// t as a near pair.
+void far_field_list_row(const std::uint32_t* __restrict list, std::size_t count, std::size_t first,
+                        double xi, double yi, double zi, double ri, double r3i,
+                        const double* __restrict x, const double* __restrict y,
+                        const double* __restrict z, const double* __restrict r,
+                        const double* __restrict r3, double hamaker, double h_min, double cutoff,
+                        bool row_exact, std::uint32_t exact, double* __restrict near,
+                        double* __restrict reaction_x, double* __restrict reaction_y,
+                        double* __restrict reaction_z, Vec3& row_sum) {
+    double sx[lanes] = {};
+    double sy[lanes] = {};
+    double sz[lanes] = {};
+    for (std::size_t t = 0; t < count; ++t) {
+        const std::uint32_t j = list[t];
+        const double dx = x[j] - xi;
+        const double dy = y[j] - yi;
+        const double dz = z[j] - zi;
+        FarPair p = far_pair(dx, dy, dz, ri, r[j], r3i, r3[j], hamaker, h_min);
+        if (!row_exact && j != exact &&
+            dx * dx + dy * dy + dz * dz > vdw_cutoff_distance_squared(ri, r[j], cutoff)) {
+            p.fx = 0.0;
+            p.fy = 0.0;
+            p.fz = 0.0;
+        }
+        const std::size_t k = j - first;
+        const std::size_t l = k % lanes;
+        sx[l] += p.fx;
+        sy[l] += p.fy;
+        sz[l] += p.fz;
+        near[t] = p.near;
+        reaction_x[k] -= p.fx;
+        reaction_y[k] -= p.fy;
+        reaction_z[k] -= p.fz;
+    }
+    row_sum = {combine(sx), combine(sy), combine(sz)};
+}
+
 /// Row i without van der Waals: only the contact candidates (d < r_i + r_j).
 void contact_row(std::size_t count, double xi, double yi, double zi, double ri,
                  const double* __restrict xj, const double* __restrict yj,
@@ -253,6 +296,63 @@ void ForceLoop::plan(std::size_t n) {
     radius_cubed_.resize(n);
 }
 
+void ForceLoop::update_neighbour_list(const ParticleState& state, const PairCoefficients& c,
+                                      HistoryStart start) {
+    const std::size_t n = state.size();
+    NeighbourList& list = list_;
+    bool rebuild = !list.valid || list.n != n || list.cutoff_radii != c.vdw_cutoff_radii ||
+                   list.exact_index != c.exact_index || list.h_min_cm != c.h_min_cm ||
+                   start == HistoryStart::current_distance;
+    if (!rebuild) {
+        // Every pair within the cut-off now was within cut-off + skin at the
+        // build while no particle (the exact one aside) moved more than skin/2.
+        const double limit = 0.25 * list.skin_cm * list.skin_cm;
+        for (std::size_t i = 0; i < n && !rebuild; ++i) {
+            const double dx = state.x[i] - list.x0[i];
+            const double dy = state.y[i] - list.y0[i];
+            const double dz = state.z[i] - list.z0[i];
+            rebuild = i != c.exact_index && dx * dx + dy * dy + dz * dz > limit;
+        }
+    }
+    if (!rebuild) {
+        return;
+    }
+    double r_max = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        r_max = std::max(r_max, state.radius_cm[i]);
+    }
+    list.valid = true;
+    list.n = n;
+    list.cutoff_radii = c.vdw_cutoff_radii;
+    list.exact_index = c.exact_index;
+    list.h_min_cm = c.h_min_cm;
+    list.skin_cm = 0.5 * r_max;
+    list.x0.assign(state.x.begin(), state.x.end());
+    list.y0.assign(state.y.begin(), state.y.end());
+    list.z0.assign(state.z.begin(), state.z.end());
+    list.start.assign(n + 1, 0);
+    list.j.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+        list.start[i] = list.j.size();
+        const double ri = state.radius_cm[i];
+        for (std::size_t j = i + 1; j < n; ++j) {
+            const double rj = state.radius_cm[j];
+            const double dx = state.x[j] - state.x[i];
+            const double dy = state.y[j] - state.y[i];
+            const double dz = state.z[j] - state.z[i];
+            // Near pairs (gap < h_min) are always listed, whatever the cut-off.
+            const double gap = std::max(c.vdw_cutoff_radii * std::max(ri, rj), c.h_min_cm);
+            const double reach = ri + rj + gap + list.skin_cm;
+            if (i == c.exact_index || j == c.exact_index ||
+                dx * dx + dy * dy + dz * dz < reach * reach) {
+                list.j.push_back(static_cast<std::uint32_t>(j));
+            }
+        }
+    }
+    list.start[n] = list.j.size();
+    ++list.builds;
+}
+
 void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
                                const PairCoefficients& c, const ContactList& previous,
                                HistoryStart start, Scratch& scratch) {
@@ -270,10 +370,34 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
     }
 
     // Far field, row by row; near pairs are collected.
+    const bool culled = with_vdw && c.vdw_cutoff_radii > 0.0;
     for (std::size_t i = begin; i < end; ++i) {
         const std::size_t first = i + 1;
-        const std::size_t count = n - first;
         const std::size_t offset = first - begin;
+        if (culled) {
+            const std::uint32_t* list = list_.j.data() + list_.start[i];
+            const std::size_t count = list_.start[i + 1] - list_.start[i];
+            Vec3 row_sum;
+            far_field_list_row(list, count, first, state.x[i], state.y[i], state.z[i],
+                               state.radius_cm[i], radius_cubed_[i], state.x.data(), state.y.data(),
+                               state.z.data(), state.radius_cm.data(), radius_cubed_.data(),
+                               c.hamaker_erg, c.h_min_cm, c.vdw_cutoff_radii, i == c.exact_index,
+                               c.exact_index, scratch.near.data(), work.reaction_x.data() + offset,
+                               work.reaction_y.data() + offset, work.reaction_z.data() + offset,
+                               row_sum);
+            work.reaction_x[i - begin] += row_sum.x;
+            work.reaction_y[i - begin] += row_sum.y;
+            work.reaction_z[i - begin] += row_sum.z;
+            const double* near = scratch.near.data();
+            for (std::size_t t = 0; t < count; ++t) {
+                if (near[t] < 0.0) {
+                    work.near_a.push_back(static_cast<std::uint32_t>(i));
+                    work.near_b.push_back(list[t]);
+                }
+            }
+            continue;
+        }
+        const std::size_t count = n - first;
         if (with_vdw) {
             Vec3 row_sum;
             far_field_row(
@@ -364,6 +488,9 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
     for (std::size_t i = 0; i < n; ++i) {
         const double ri = state.radius_cm[i];
         radius_cubed_[i] = ri * ri * ri;
+    }
+    if (c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0) {
+        update_neighbour_list(state, c, start);
     }
     const std::size_t chunks = chunk_count();
     const std::size_t pairs = n < 2 ? 0 : n * (n - 1) / 2;

@@ -4,6 +4,7 @@
 #include "dustgrow/core/error.hpp"
 #include "dustgrow/physics/parameters.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -99,13 +100,23 @@ EnergyBreakdown System::energy() const {
         e.translational_erg += 0.5 * p.mass_g[i] * norm_squared(p.velocity(i));
         e.rotational_erg += 0.5 * p.inertia_g_cm2[i] * norm_squared(p.spin(i));
     }
-    if (coefficients_.hamaker_erg != 0.0) {
+    const PairCoefficients& pc = coefficients_;
+    if (pc.hamaker_erg != 0.0) {
         for (std::size_t i = 0; i < n; ++i) {
             for (std::size_t j = i + 1; j < n; ++j) {
-                const double gap =
-                    norm(p.position(j) - p.position(i)) - (p.radius_cm[i] + p.radius_cm[j]);
-                e.vdw_erg += vdw_potential_erg(p.radius_cm[i], p.radius_cm[j], gap,
-                                               coefficients_.hamaker_erg, coefficients_.h_min_cm);
+                const double ri = p.radius_cm[i];
+                const double rj = p.radius_cm[j];
+                const double gap = norm(p.position(j) - p.position(i)) - (ri + rj);
+                double u = vdw_potential_erg(ri, rj, gap, pc.hamaker_erg, pc.h_min_cm);
+                if (pc.vdw_cutoff_radii > 0.0 && i != pc.exact_index && j != pc.exact_index) {
+                    // The potential of the cut-off force: shifted to 0 at the
+                    // cut-off gap, 0 beyond, so that E_low stays a bound.
+                    const double cut =
+                        std::max(pc.vdw_cutoff_radii * std::max(ri, rj), pc.h_min_cm);
+                    u = gap > cut ? 0.0
+                                  : u - vdw_potential_erg(ri, rj, cut, pc.hamaker_erg, pc.h_min_cm);
+                }
+                e.vdw_erg += u;
             }
         }
     }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "dustgrow/growth/growth.hpp"
 
+#include "dustgrow/growth/approach.hpp"
 #include "dustgrow/growth/settling.hpp"
 
 #include "dustgrow/core/error.hpp"
@@ -79,9 +80,10 @@ bool stop_requested(const GrowthControl& control) {
            control.stop_requested->load(std::memory_order_relaxed);
 }
 
-/// Random stream of one collision attempt (physics.md §10).
+/// Random stream of one collision attempt (physics.md §10), keyed by the
+/// draw identity: the accuracy knobs do not change the projectiles drawn.
 RandomStream stream(const GrowthState& state, std::uint64_t collision, std::uint64_t attempt) {
-    return RandomStream(state.parameters.seed, task_identity(state.parameters), collision, attempt);
+    return RandomStream(state.parameters.seed, draw_identity(state.parameters), collision, attempt);
 }
 
 /// Translates the particles so that their centre of mass is at the origin.
@@ -213,11 +215,12 @@ CollisionRun run_collision(ParticleState particles, const ContactList& history,
     StiffnessAndStep springs =
         stiffness_and_step(physics, r_min, r_max, reference_speed_cm_s(speed_cm_s));
     const double dt = springs.dt_s / dt_divisor;
-    System system(std::move(particles), pair_coefficients(physics, springs), dt, control.force_loop,
-                  history);
+    const auto projectile = static_cast<std::uint32_t>(particles.size() - 1);
+    PairCoefficients coefficients = pair_coefficients(physics, springs);
+    coefficients.exact_index = projectile; // the free projectile's pairs are never culled
+    System system(std::move(particles), coefficients, dt, control.force_loop, history);
     system.prepare();
     FailureWatch watch(system, physics);
-    const auto projectile = static_cast<std::uint32_t>(system.particles().size() - 1);
     const auto settle_steps = static_cast<std::uint64_t>(std::ceil(physics.settle_time_s / dt));
     const auto approach_steps = static_cast<std::uint64_t>(std::ceil(approach_limit_s / dt));
 
@@ -322,20 +325,31 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                 place_projectile(rng, target, target_radius, radius, physics.radius_cm);
             record.offset_1_cm = placement.offset_1_cm;
             record.offset_2_cm = placement.offset_2_cm;
+            Vec3 start_cm = placement.position_cm;
+            double start_speed = speed;
+            if (physics.approach_tolerance > 0.0) {
+                const ShortApproach skip =
+                    short_approach(target, physics, placement.position_cm, placement.direction,
+                                   radius, mass, target_mass, speed, physics.approach_tolerance);
+                start_cm += placement.direction * skip.advance_cm;
+                start_speed = skip.speed_cm_s;
+                record.approach_skipped_cm = skip.advance_cm;
+                record.approach_skipped_s = skip.skipped_time_s;
+            }
             // Straight-line time to cover the starting distance, four times
             // over, and at least 1e-4 s: a projectile still away by then is
             // treated as a miss.
             const double approach_limit =
-                std::max(1e-4, 4.0 * norm(placement.position_cm) / std::max(speed, 1e-300));
+                std::max(1e-4, 4.0 * norm(start_cm) / std::max(start_speed, 1e-300));
             ParticleState particles = target;
-            const double target_share = -speed * mass / (target_mass + mass);
+            const double target_share = -start_speed * mass / (target_mass + mass);
             for (std::size_t i = 0; i < particles.size(); ++i) {
                 particles.set_velocity(i,
                                        particles.velocity(i) + placement.direction * target_share);
             }
-            particles.add(placement.position_cm,
-                          placement.direction * (speed * target_mass / (target_mass + mass)), {},
-                          radius, physics.density_g_cm3);
+            particles.add(start_cm,
+                          placement.direction * (start_speed * target_mass / (target_mass + mass)),
+                          {}, radius, physics.density_g_cm3);
             while (true) { // numerical failures: redo with dt halved
                 run = run_collision(particles, state.contacts, physics, speed, dt_divisor,
                                     miss_distance, approach_limit, control);

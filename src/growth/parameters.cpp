@@ -78,11 +78,25 @@ std::string canonical_text(const GrowthParameters& p) {
     line("settle_energy_fraction", format_exact(f.settle_energy_fraction));
     line("min_contact_time_s", format_exact(f.min_contact_time_s));
     line("stable_time_s", format_exact(f.stable_time_s));
+    // Knobs added after the first archives were written appear only when on,
+    // so that the identity of every run with them off is what it was.
+    if (f.vdw_cutoff_radii != 0.0) {
+        line("vdw_cutoff_radii", format_exact(f.vdw_cutoff_radii));
+    }
+    if (f.approach_tolerance != 0.0) {
+        line("approach_tolerance", format_exact(f.approach_tolerance));
+    }
     return out;
 }
 
 std::uint64_t task_identity(const GrowthParameters& p) {
     return stable_hash64(canonical_text(p));
+}
+
+std::uint64_t draw_identity(const GrowthParameters& p) {
+    GrowthParameters model = p;
+    model.physics = without_knobs(p.physics);
+    return task_identity(model);
 }
 
 } // namespace dustgrow

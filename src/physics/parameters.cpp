@@ -46,6 +46,82 @@ void validate(const PhysicsParameters& p) {
     require_non_negative("settle_energy_fraction", p.settle_energy_fraction);
     require_positive("min_contact_time_s", p.min_contact_time_s);
     require_positive("stable_time_s", p.stable_time_s);
+    if (!(p.vdw_cutoff_radii == 0.0 ||
+          (p.vdw_cutoff_radii >= 1.0 && std::isfinite(p.vdw_cutoff_radii)))) {
+        throw InputError("vdw_cutoff_radii", format_exact(p.vdw_cutoff_radii),
+                         "0 (off) or [1, inf)");
+    }
+    if (!(p.approach_tolerance >= 0.0 && p.approach_tolerance < 1.0)) {
+        throw InputError("approach_tolerance", format_exact(p.approach_tolerance),
+                         "[0, 1) (0 = off)");
+    }
+}
+
+namespace {
+
+struct Knobs {
+    double dt_factor, settle_energy_fraction, min_contact_time_s, stable_time_s, vdw_cutoff_radii,
+        approach_tolerance;
+    bool operator==(const Knobs&) const = default;
+};
+
+Knobs knobs_of(const PhysicsParameters& p) {
+    return {p.dt_factor,     p.settle_energy_fraction, p.min_contact_time_s,
+            p.stable_time_s, p.vdw_cutoff_radii,       p.approach_tolerance};
+}
+
+// The fast profile's knob values; docs/accuracy.md measures each and says why.
+Knobs knobs_of(Profile profile) {
+    if (profile == Profile::paper) {
+        return knobs_of(PhysicsParameters{});
+    }
+    return {.dt_factor = 0.01,
+            .settle_energy_fraction = 0.01,
+            .min_contact_time_s = 2.0e-5,
+            .stable_time_s = 2.0e-5,
+            .vdw_cutoff_radii = 3.0,
+            .approach_tolerance = 1.0e-3};
+}
+
+} // namespace
+
+Profile parse_profile(std::string_view text) {
+    if (text == "paper") {
+        return Profile::paper;
+    }
+    if (text == "fast") {
+        return Profile::fast;
+    }
+    throw InputError("profile", std::string(text), "paper, fast");
+}
+
+std::string_view to_string(Profile profile) {
+    return profile == Profile::paper ? "paper" : "fast";
+}
+
+void apply_profile(PhysicsParameters& p, Profile profile) {
+    const Knobs k = knobs_of(profile);
+    p.dt_factor = k.dt_factor;
+    p.settle_energy_fraction = k.settle_energy_fraction;
+    p.min_contact_time_s = k.min_contact_time_s;
+    p.stable_time_s = k.stable_time_s;
+    p.vdw_cutoff_radii = k.vdw_cutoff_radii;
+    p.approach_tolerance = k.approach_tolerance;
+}
+
+std::string_view profile_name(const PhysicsParameters& p) {
+    for (const Profile profile : {Profile::paper, Profile::fast}) {
+        if (knobs_of(p) == knobs_of(profile)) {
+            return to_string(profile);
+        }
+    }
+    return "custom";
+}
+
+PhysicsParameters without_knobs(const PhysicsParameters& p) {
+    PhysicsParameters out = p;
+    apply_profile(out, Profile::paper);
+    return out;
 }
 
 } // namespace dustgrow

@@ -39,6 +39,7 @@ PairCoefficients pair_coefficients(const PhysicsParameters& p, const StiffnessAn
     c.mu_roll = p.mu_roll;
     c.k_in_dyn_cm = springs.k_in_dyn_cm;
     c.k_out_dyn_cm = springs.k_out_dyn_cm;
+    c.vdw_cutoff_radii = p.vdw_cutoff_radii;
     return c;
 }
 

@@ -2,6 +2,7 @@
 // Growing aggregates (physics.md §6–10): validity, reproducibility, resume
 // after a stop or a SIGKILL, numerical-failure handling.
 #include "dustgrow/archive/aggregate_file.hpp"
+#include "dustgrow/core/error.hpp"
 #include "dustgrow/growth/growth.hpp"
 #include "dustgrow/growth/sampling.hpp"
 
@@ -170,9 +171,18 @@ ForceLoopOptions forced_threads(int threads) {
 
 // Same seed: identical results for 1 and 2 threads (work split into many
 // chunks so the threads really share the force loop); another seed differs.
-TEST(Growth, ResultsDependOnTheSeedOnlyNotOnThreads) {
+/// The reproducibility and resume tests run with both accuracy profiles.
+class GrowthProfiles : public ::testing::TestWithParam<Profile> {};
+
+INSTANTIATE_TEST_SUITE_P(Profiles, GrowthProfiles, ::testing::Values(Profile::paper, Profile::fast),
+                         [](const ::testing::TestParamInfo<Profile>& param) {
+                             return std::string(to_string(param.param));
+                         });
+
+TEST_P(GrowthProfiles, ResultsDependOnTheSeedOnlyNotOnThreads) {
     GrowthParameters p = quick(GrowthMethod::collision, RadiusDistribution::lognormal, 30.0, 7, 42);
     p.physics.settle_time_s = 1e-5;
+    apply_profile(p.physics, GetParam());
     GrowthControl one;
     one.force_loop = forced_threads(1);
     GrowthControl two;
@@ -194,10 +204,12 @@ TEST(Growth, ResultsDependOnTheSeedOnlyNotOnThreads) {
 
 // Stopped after K collisions, saved, read back and continued: bit-identical
 // to the uninterrupted growth. The same for a stop during the relaxation.
-TEST(Growth, ResumeAfterAStopIsBitIdentical) {
-    const std::string dir = testing::fresh_directory("resume");
+TEST_P(GrowthProfiles, ResumeAfterAStopIsBitIdentical) {
+    const std::string dir =
+        testing::fresh_directory("resume-" + std::string(to_string(GetParam())));
     GrowthParameters p = quick(GrowthMethod::collision, RadiusDistribution::lognormal, 3.0, 10, 7);
     p.physics.relax_time_s = 1e-4;
+    apply_profile(p.physics, GetParam());
     const GrowthState reference = grow(p);
 
     GrowthState state = start_growth(p);
@@ -214,11 +226,19 @@ TEST(Growth, ResumeAfterAStopIsBitIdentical) {
     GrowthState resumed = read_growth_file(dir + "/c.h5");
     ASSERT_EQ(resumed.collisions.size(), 4u);
     control.stop_after_collisions.reset();
-    // Stop again part way through the relaxation (from its progress callback).
+    // Stop again part way through the relaxation: 20 stop checks (of 1024
+    // steps each) after the last collision, early enough for both profiles.
     std::atomic<bool> stop{false};
     control.stop_requested = &stop;
-    control.on_relax_progress = [&](const GrowthState& s) {
-        stop = s.relax_steps_done > s.relax_steps_total / 3;
+    bool relaxing_now = false;
+    int polls = 0;
+    control.on_collision = [&](const GrowthState& s, const CollisionRecord&) {
+        relaxing_now = s.collisions_remaining() == 0;
+    };
+    control.poll = [&] {
+        if (relaxing_now && ++polls == 20) {
+            stop = true;
+        }
     };
     control.relax_checkpoint_interval_s = 0.0;
     ASSERT_EQ(continue_growth(resumed, control), GrowthStatus::stopped);
@@ -227,7 +247,8 @@ TEST(Growth, ResumeAfterAStopIsBitIdentical) {
     ASSERT_GT(relaxing.relax_steps_done, 0u);
     ASSERT_LT(relaxing.relax_steps_done, relaxing.relax_steps_total);
     stop = false;
-    control.on_relax_progress = nullptr;
+    control.poll = nullptr;
+    control.on_collision = nullptr;
     ASSERT_EQ(continue_growth(relaxing, control), GrowthStatus::complete);
     expect_identical(relaxing, reference);
     // Resumed from the checkpoint at the switch to relaxing: the same again.
@@ -237,6 +258,43 @@ TEST(Growth, ResumeAfterAStopIsBitIdentical) {
     control.checkpoint = nullptr;
     ASSERT_EQ(continue_growth(from_switch, control), GrowthStatus::complete);
     expect_identical(from_switch, reference);
+}
+
+// accuracy.md's stability cases for whole growths under the fast profile:
+// stiff and soft springs (dt follows k), the hottest gas with the widest
+// radii, each a complete, connected, finite aggregate or a named failure.
+TEST(Growth, FastProfileSurvivesTheStabilityCases) {
+    struct Case {
+        const char* name;
+        RadiusDistribution distribution;
+        double temperature, stiffness_factor;
+    };
+    const Case cases[] = {
+        {"stiffness x100", RadiusDistribution::constant, 3.0, 100.0},
+        {"stiffness x0.01", RadiusDistribution::constant, 3.0, 0.01},
+        {"1000 K lognormal", RadiusDistribution::lognormal, 1000.0, 1.0},
+        {"3 K lognormal", RadiusDistribution::lognormal, 3.0, 1.0},
+    };
+    for (const Case& c : cases) {
+        GrowthParameters p = quick(GrowthMethod::collision, c.distribution, c.temperature, 8, 5);
+        apply_profile(p.physics, Profile::fast);
+        // The paper's windows: the early end rule has something to cut.
+        p.physics.settle_time_s = paper_profile().settle_time_s;
+        p.physics.relax_time_s = 1e-3;
+        p.physics.stiffness_const *= c.stiffness_factor;
+        try {
+            GrowthState s = start_growth(p);
+            ASSERT_EQ(continue_growth(s, {}), GrowthStatus::complete) << c.name;
+            EXPECT_EQ(s.particles.size(), 8u) << c.name;
+            EXPECT_TRUE(is_connected(s.particles)) << c.name;
+            EXPECT_TRUE(all_finite(s.particles)) << c.name;
+            const auto [r_min, r_max] = s.particles.radius_range();
+            std::printf("%-18s complete, r %.3g..%.3g cm\n", c.name, r_min, r_max);
+        } catch (const NumericalError& e) {
+            EXPECT_NE(std::string(e.what()).find("numerical failure"), std::string::npos) << c.name;
+            std::printf("%-18s named error: %s\n", c.name, e.what());
+        }
+    }
 }
 
 // A numerical failure is detected during the run and the collision redone
@@ -291,11 +349,12 @@ pid_t spawn(const std::string& arguments) {
 // SIGKILL at random instants (mid-collision and mid-relaxation), then the same
 // command with --resume: bit-identical to an uninterrupted run. SIGTERM: exit
 // status 3, resumable.
-TEST(Growth, ResumeAfterSigkillAndSigtermIsBitIdentical) {
-    const std::string dir = testing::fresh_directory("sigkill");
+TEST_P(GrowthProfiles, ResumeAfterSigkillAndSigtermIsBitIdentical) {
+    const std::string profile(to_string(GetParam()));
+    const std::string dir = testing::fresh_directory("sigkill-" + profile);
     const std::string options = "--n-monomers 7 --distribution lognormal --seed 11 "
-                                "--settle-time-s 5e-5 --relax-time-s 1e-4 "
-                                "--checkpoint-interval-s 0.05 --out ";
+                                "--settle-time-s 5e-5 --relax-time-s 1e-4 --profile " +
+                                profile + " --checkpoint-interval-s 0.05 --out ";
     const auto reference = testing::run_dustgrow("grow " + options + dir + "/reference.h5");
     ASSERT_EQ(reference.status, 0) << reference.err;
     const GrowthState expected = read_growth_file(dir + "/reference.h5");

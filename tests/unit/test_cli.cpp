@@ -26,7 +26,9 @@ TEST(CollideCli, JsonHasExactlyTheDocumentedKeys) {
          it != std::sregex_iterator(); ++it) {
         keys.push_back((*it)[1]);
     }
-    const std::vector<std::string> expected = {"dt_s",
+    const std::vector<std::string> expected = {"profile",
+                                               "dt_factor",
+                                               "dt_s",
                                                "steps",
                                                "k_in_dyn_cm",
                                                "k_out_dyn_cm",

@@ -5,6 +5,7 @@
 #include "dustgrow/dem/system.hpp"
 #include "dustgrow/physics/stiffness.hpp"
 
+#include "bits.hpp"
 #include "clusters.hpp"
 #include "reference_force_loop.hpp"
 
@@ -30,25 +31,9 @@ PairCoefficients paper_coefficients(const ParticleState& s, double v_ref = 1.0) 
     return pair_coefficients(p, stiffness_and_step(p, r_min, r_max, v_ref));
 }
 
-/// Small chunks and threads at any size, so the chunked reduction and the
-/// threads really take part even at N = 50.
-ForceLoopOptions forced_parallel(int threads) {
-    ForceLoopOptions o;
-    o.threads = threads;
-    o.pairs_per_chunk = 32;
-    o.max_chunks = 64;
-    o.min_pairs_for_threads = 0;
-    return o;
-}
-
-bool same_bits(const AlignedVector& a, const AlignedVector& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
-}
-
-bool same_forces(const ParticleState& a, const ParticleState& b) {
-    return same_bits(a.fx, b.fx) && same_bits(a.fy, b.fy) && same_bits(a.fz, b.fz) &&
-           same_bits(a.tx, b.tx) && same_bits(a.ty, b.ty) && same_bits(a.tz, b.tz);
-}
+using testing::forced_parallel;
+using testing::same_bits;
+using testing::same_forces;
 
 struct Configuration {
     const char* name;

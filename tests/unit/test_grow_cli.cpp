@@ -34,6 +34,12 @@ TEST(GrowCli, BadInputExitsWithStatusTwoAndNamesTheValue) {
         {"--k-ratio 2", "--k-ratio = 2 is outside the allowed range (0, 1]"},
         {"--no-relax", "--no-relax = false is outside the allowed range"},
         {"--threads 0", "--threads = 0 is outside the allowed range [1, inf)"},
+        {"--profile quick", "--profile = quick is outside the allowed range paper, fast"},
+        {"--vdw-cutoff-radii 0.5",
+         "--vdw-cutoff-radii = 0.5 is outside the allowed range 0 (off) or [1, inf)"},
+        {"--approach-tolerance -1",
+         "--approach-tolerance = -1 is outside the allowed range [0, 1) (0 = off)"},
+        {"--profile fast --dt-factor 0", "--dt-factor = 0 is outside the allowed range"},
     };
     for (const Case& c : cases) {
         const auto r = run_dustgrow("grow --out " + dir + "/a.h5 " + c.arguments + quick);
@@ -80,6 +86,37 @@ TEST(GrowCli, ExistingFilesAreNeverOverwrittenOrMixed) {
     const auto done =
         run_dustgrow("grow --method sticking --n-monomers 5 --resume --out " + out + quick);
     EXPECT_EQ(done.status, 0) << done.err;
+}
+
+} // namespace
+
+namespace {
+
+// Every run records its profile and knob values; knobs given beside a
+// profile win over it, and the profile is then called "custom".
+TEST(GrowCli, TheProfileAndItsKnobsAreRecorded) {
+    const std::string dir = fresh_directory("grow_profile");
+    const std::string base = "grow --n-monomers 3 --settle-time-s 1e-5 --relax-time-s 1e-5 ";
+    const auto fast = run_dustgrow(base + "--profile fast --out " + dir + "/fast.h5");
+    ASSERT_EQ(fast.status, 0) << fast.err;
+    EXPECT_NE(fast.err.find("profile fast: dt_factor 0.01, settle_energy_fraction 0.01"),
+              std::string::npos)
+        << fast.err;
+    EXPECT_NE(fast.err.find("vdw_cutoff_radii 3, approach_tolerance 0.001"), std::string::npos);
+    const auto custom =
+        run_dustgrow(base + "--profile fast --vdw-cutoff-radii 10 --out " + dir + "/custom.h5");
+    ASSERT_EQ(custom.status, 0) << custom.err;
+    EXPECT_NE(custom.err.find("profile custom:"), std::string::npos) << custom.err;
+    EXPECT_NE(custom.err.find("vdw_cutoff_radii 10,"), std::string::npos) << custom.err;
+    const auto paper = run_dustgrow(base + "--out " + dir + "/paper.h5");
+    ASSERT_EQ(paper.status, 0) << paper.err;
+    EXPECT_NE(paper.err.find("profile paper: dt_factor 0.01, settle_energy_fraction 0,"),
+              std::string::npos)
+        << paper.err;
+    // The file records them too (its parameters are checked on resume: a
+    // fast file cannot be continued as a paper run).
+    const auto mixed = run_dustgrow(base + "--resume --out " + dir + "/fast.h5");
+    EXPECT_EQ(mixed.status, 2) << mixed.err;
 }
 
 } // namespace

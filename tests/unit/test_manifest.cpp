@@ -522,3 +522,31 @@ TEST(Task, CanonicalTextAndCost) {
 
 } // namespace
 } // namespace dustgrow::campaign
+
+namespace dustgrow::campaign {
+namespace {
+
+TEST(ManifestProfiles, FastSetsTheKnobsAndExplicitKeysWin) {
+    const Manifest fast = parse(manifest_text() + "\n[physics]\nprofile = \"fast\"\n");
+    EXPECT_EQ(fast.profile, "fast");
+    EXPECT_GT(fast.physics.settle_energy_fraction, 0.0);
+    EXPECT_GT(fast.physics.vdw_cutoff_radii, 0.0);
+    const Manifest custom =
+        parse(manifest_text() + "\n[physics]\nprofile = \"fast\"\nvdw_cutoff_radii = 10\n");
+    EXPECT_EQ(custom.profile, "custom");
+    EXPECT_EQ(custom.physics.vdw_cutoff_radii, 10.0);
+    const Manifest paper = parse(manifest_text());
+    EXPECT_EQ(paper.profile, "paper");
+    // The profile is part of what the archive records and checks.
+    EXPECT_NE(campaign_physics_text(fast), campaign_physics_text(paper));
+    EXPECT_NE(error_of(manifest_text() + "\n[physics]\nprofile = \"quick\"\n").find("quick"),
+              std::string::npos);
+    EXPECT_NE(error_of(manifest_text() + "\n[physics]\nvdw_cutoff_radii = 0.5\n")
+                  .find("physics.vdw_cutoff_radii = 0.5 is not allowed"),
+              std::string::npos);
+    // Tasks of a fast campaign have other identities than a paper one's.
+    EXPECT_NE(ids(expand_tasks(fast)), ids(expand_tasks(paper)));
+}
+
+} // namespace
+} // namespace dustgrow::campaign

@@ -89,26 +89,28 @@ TEST(TwoBody, CohesiveCollisionRestsInsideTheHysteresisBand) {
     struct Case {
         double r1, r2, speed;
     };
-    for (const Case& c :
-         {Case{1e-5, 1e-5, 0.1}, Case{1e-5, 1e-5, 1.0}, Case{4.2e-6, 2.3e-5, 0.3}}) {
-        TwoBodySetup s;
-        s.radius_1_cm = c.r1;
-        s.radius_2_cm = c.r2;
-        s.speed_cm_s = c.speed;
-        const TwoBodyResult r = run_two_body(s);
-        ASSERT_EQ(r.outcome, TwoBodyOutcome::stuck);
-        EXPECT_FALSE(r.restitution.has_value());
-        const double pull = vdw_force_dyn(c.r1, c.r2, s.physics.h_min_cm, s.physics.hamaker_erg,
-                                          s.physics.h_min_cm);
-        const double low = 2.0 * pull / r.k_in_dyn_cm;
-        const double high = 2.0 * pull / r.k_out_dyn_cm;
-        EXPECT_GE(r.final_overlap_cm, low * (1.0 - 1e-6)) << c.r1 << " " << c.speed;
-        EXPECT_LE(r.final_overlap_cm, high * (1.0 + 1e-6)) << c.r1 << " " << c.speed;
-        // At rest: what is left is the step-to-step jitter of the hysteretic
-        // switch, a few kicks of the contact force, ≪ the impact speed.
-        EXPECT_LT(r.final_relative_speed_cm_s, 1e-2 * c.speed) << c.r1 << " " << c.speed;
-        EXPECT_LT(r.energy_final_erg, r.energy_initial_erg);
-    }
+    for (const Profile profile : {Profile::paper, Profile::fast})
+        for (const Case& c :
+             {Case{1e-5, 1e-5, 0.1}, Case{1e-5, 1e-5, 1.0}, Case{4.2e-6, 2.3e-5, 0.3}}) {
+            TwoBodySetup s;
+            apply_profile(s.physics, profile);
+            s.radius_1_cm = c.r1;
+            s.radius_2_cm = c.r2;
+            s.speed_cm_s = c.speed;
+            const TwoBodyResult r = run_two_body(s);
+            ASSERT_EQ(r.outcome, TwoBodyOutcome::stuck);
+            EXPECT_FALSE(r.restitution.has_value());
+            const double pull = vdw_force_dyn(c.r1, c.r2, s.physics.h_min_cm, s.physics.hamaker_erg,
+                                              s.physics.h_min_cm);
+            const double low = 2.0 * pull / r.k_in_dyn_cm;
+            const double high = 2.0 * pull / r.k_out_dyn_cm;
+            EXPECT_GE(r.final_overlap_cm, low * (1.0 - 1e-6)) << c.r1 << " " << c.speed;
+            EXPECT_LE(r.final_overlap_cm, high * (1.0 + 1e-6)) << c.r1 << " " << c.speed;
+            // At rest: what is left is the step-to-step jitter of the hysteretic
+            // switch, a few kicks of the contact force, ≪ the impact speed.
+            EXPECT_LT(r.final_relative_speed_cm_s, 1e-2 * c.speed) << c.r1 << " " << c.speed;
+            EXPECT_LT(r.energy_final_erg, r.energy_initial_erg);
+        }
 }
 
 /// Contact-point relative velocity of the pair (§3.3) and its tangential part.
@@ -332,36 +334,39 @@ TEST(TwoBody, StiffAndExtremeCasesEndPhysicallyOrWithANamedError) {
         {"0.23 um onto 0.042 um", 2.3e-5, 4.2e-6, 1.0, 1.0},
         {"5-sigma 1000 K, 0.042 um", 4.2e-6, 2.3e-5, 70.0, 1.0},
     };
-    for (const Case& c : cases) {
-        TwoBodySetup s;
-        s.radius_1_cm = c.r1;
-        s.radius_2_cm = c.r2;
-        s.speed_cm_s = c.speed;
-        s.physics.stiffness_const *= c.stiffness_factor;
-        try {
-            const TwoBodyResult r = run_two_body(s);
-            for (const double v : {r.final_overlap_cm, r.max_overlap_cm, r.energy_initial_erg,
-                                   r.energy_final_erg, r.energy_drift_rel}) {
-                EXPECT_TRUE(std::isfinite(v)) << c.name;
+    for (const Profile profile : {Profile::paper, Profile::fast})
+        for (const Case& c : cases) {
+            TwoBodySetup s;
+            apply_profile(s.physics, profile); // the fast paths must survive them too
+            s.radius_1_cm = c.r1;
+            s.radius_2_cm = c.r2;
+            s.speed_cm_s = c.speed;
+            s.physics.stiffness_const *= c.stiffness_factor;
+            try {
+                const TwoBodyResult r = run_two_body(s);
+                for (const double v : {r.final_overlap_cm, r.max_overlap_cm, r.energy_initial_erg,
+                                       r.energy_final_erg, r.energy_drift_rel}) {
+                    EXPECT_TRUE(std::isfinite(v)) << c.name;
+                }
+                EXPECT_LT(r.max_overlap_cm, 0.5 * std::min(c.r1, c.r2)) << c.name;
+                EXPECT_TRUE(r.touched) << c.name;
+                // The model only dissipates.
+                EXPECT_LE(r.energy_final_erg,
+                          r.energy_initial_erg + 1e-4 * std::abs(r.energy_initial_erg))
+                    << c.name;
+                if (r.restitution) {
+                    EXPECT_GT(*r.restitution, 0.0) << c.name;
+                    EXPECT_LE(*r.restitution, 1.0) << c.name;
+                }
+                std::printf("%-26s %-9s steps %-9llu max overlap %.3e cm\n", c.name,
+                            to_string(r.outcome), static_cast<unsigned long long>(r.steps),
+                            r.max_overlap_cm);
+            } catch (const NumericalError& e) {
+                EXPECT_NE(std::string(e.what()).find("numerical failure"), std::string::npos)
+                    << c.name;
+                std::printf("%-26s named error: %s\n", c.name, e.what());
             }
-            EXPECT_LT(r.max_overlap_cm, 0.5 * std::min(c.r1, c.r2)) << c.name;
-            EXPECT_TRUE(r.touched) << c.name;
-            // The model only dissipates.
-            EXPECT_LE(r.energy_final_erg,
-                      r.energy_initial_erg + 1e-4 * std::abs(r.energy_initial_erg))
-                << c.name;
-            if (r.restitution) {
-                EXPECT_GT(*r.restitution, 0.0) << c.name;
-                EXPECT_LE(*r.restitution, 1.0) << c.name;
-            }
-            std::printf("%-26s %-9s steps %-9llu max overlap %.3e cm\n", c.name,
-                        to_string(r.outcome), static_cast<unsigned long long>(r.steps),
-                        r.max_overlap_cm);
-        } catch (const NumericalError& e) {
-            EXPECT_NE(std::string(e.what()).find("numerical failure"), std::string::npos) << c.name;
-            std::printf("%-26s named error: %s\n", c.name, e.what());
         }
-    }
 }
 
 // Swapping which monomer is which mirrors the collision: same outcome,

@@ -49,11 +49,12 @@ struct ForceLoopOptions {
     std::size_t min_pairs_for_threads = 8192;
 };
 
-/// The CPU force loop over all pairs. Pairs beyond the near limit (h ≥ h_min)
-/// feel only the far-field van der Waals force, evaluated from d² in a
-/// vectorised pass (skipped when A = 0); the few near pairs (h < h_min,
-/// contacts included) go through near_pair_forces(). Both are the one-pair
-/// kernel's expressions, so each pair's force is the bits pair_forces() gives.
+/// The CPU force loop over all pairs (or, with a van der Waals cut-off, over
+/// a Verlet neighbour list: see PairCoefficients::vdw_cutoff_radii). Pairs beyond the near limit (h
+/// ≥ h_min) feel only the far-field van der Waals force, evaluated from d² in a vectorised pass
+/// (skipped when A = 0); the few near pairs (h < h_min, contacts included) go through
+/// near_pair_forces(). Both are the one-pair kernel's expressions, so each pair's force is the bits
+/// pair_forces() gives.
 class ForceLoop {
 public:
     explicit ForceLoop(ForceLoopOptions options = {});
@@ -67,6 +68,11 @@ public:
     /// used by friction are those in `state` at the call.
     void compute(ParticleState& state, const PairCoefficients& coefficients,
                  const ContactList& previous, ContactList& next, HistoryStart start);
+
+    /// Neighbour-list builds so far (cut-off on; for tests and benchmarks).
+    std::uint64_t neighbour_list_builds() const noexcept { return list_.builds; }
+    /// Pairs in the current neighbour list (0 with the cut-off off).
+    std::size_t neighbour_list_pairs() const noexcept { return list_.valid ? list_.j.size() : 0; }
 
     /// Number of chunks the current N was cut into (for tests and benchmarks).
     std::size_t chunk_count() const noexcept { return bounds_.empty() ? 0 : bounds_.size() - 1; }
@@ -106,10 +112,30 @@ private:
         AlignedVector near;
     };
 
+    /// Verlet list of the culled far field: row i holds, in ascending order,
+    /// every j > i within cut-off + skin at the build (and the exact particle's
+    /// pairs always). Rebuilt when a particle other than the exact one has
+    /// moved more than skin/2, so it always holds every pair within the
+    /// cut-off; the forces do not depend on when it was built.
+    struct NeighbourList {
+        bool valid = false;
+        std::size_t n = 0;
+        double cutoff_radii = 0.0;
+        double h_min_cm = 0.0;
+        std::uint32_t exact_index = no_exact_index;
+        double skin_cm = 0.0;
+        AlignedVector x0, y0, z0;       ///< positions at the build
+        std::vector<std::size_t> start; ///< row i is j[start[i] .. start[i+1])
+        std::vector<std::uint32_t> j;
+        std::uint64_t builds = 0;
+    };
+
     /// Monomers a block of the reduction handles at a time.
     static constexpr std::size_t reduction_block = 64;
 
     void plan(std::size_t n);
+    void update_neighbour_list(const ParticleState& state, const PairCoefficients& coefficients,
+                               HistoryStart start);
     void reduce_far_field(ParticleState& state, const PairCoefficients& coefficients,
                           std::size_t first, std::size_t last) const;
     void add_chunk_sums(double* out, AlignedVector ChunkWork::*component,
@@ -125,6 +151,7 @@ private:
     std::vector<ChunkWork> chunks_;
     std::vector<Scratch> scratch_; ///< per thread
     AlignedVector radius_cubed_;
+    NeighbourList list_;
 };
 
 } // namespace dustgrow

@@ -31,7 +31,11 @@ struct CollisionRecord {
     std::uint32_t ejections = 0;  ///< attempts that ended with a monomer ejected
     std::uint32_t dt_retries = 0; ///< dt halvings after numerical failures
     std::uint64_t steps = 0;      ///< integration steps of the accepted run
-    double time_to_first_contact_s = 0.0;
+    double time_to_first_contact_s = 0.0; ///< stepped (after any short approach)
+    /// The short approach (0 when off): how far along its line the projectile
+    /// started beyond the paper's start, and the time that stretch would take.
+    double approach_skipped_cm = 0.0;
+    double approach_skipped_s = 0.0;
     /// E_low at the end of the accepted run minus at its start (physics.md §6.3;
     /// ≤ 0 in the continuous model, a slow creep upwards shows the discrete
     /// model's friction/hysteresis chatter).

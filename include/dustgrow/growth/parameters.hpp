@@ -43,4 +43,10 @@ std::string canonical_text(const GrowthParameters& parameters);
 /// the seed. Random numbers are keyed by (seed, task identity).
 std::uint64_t task_identity(const GrowthParameters& parameters);
 
+/// What the random draws are keyed by: the task identity of the parameters
+/// with every accuracy knob at its paper value (without_knobs). Runs that
+/// differ only in knobs draw the same projectiles; with the knobs off it is
+/// task_identity() itself.
+std::uint64_t draw_identity(const GrowthParameters& parameters);
+
 } // namespace dustgrow

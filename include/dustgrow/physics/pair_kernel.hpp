@@ -16,8 +16,12 @@
 #include "dustgrow/core/vec3.hpp"
 
 #include <cmath>
+#include <cstdint>
 
 namespace dustgrow {
+
+/// PairCoefficients::exact_index when every pair may be culled.
+inline constexpr std::uint32_t no_exact_index = 0xffffffffu;
 
 /// Coefficients of the pair forces for one run (one collision).
 struct PairCoefficients {
@@ -27,7 +31,22 @@ struct PairCoefficients {
     double mu_roll = 0.0;      ///< μ_r; 0 switches rolling friction off
     double k_in_dyn_cm = 0.0;  ///< spring constant while approaching (loading)
     double k_out_dyn_cm = 0.0; ///< spring constant otherwise (unloading)
+    /// The van der Waals cut-off, a fast-path knob (0 = off): a pair that does
+    /// not include particle `exact_index` feels no van der Waals force once its
+    /// surface gap exceeds vdw_cutoff_radii × the larger radius. The force
+    /// loop then walks a neighbour list instead of every pair.
+    double vdw_cutoff_radii = 0.0;
+    std::uint32_t exact_index = no_exact_index; ///< the free projectile, never culled
 };
+
+/// Square of the centre distance beyond which a culled pair feels no van der
+/// Waals force: (r_a + r_b + cutoff · max(r_a, r_b))².
+DUSTGROW_HD inline double vdw_cutoff_distance_squared(double radius_a_cm, double radius_b_cm,
+                                                      double cutoff_radii) {
+    const double larger = radius_a_cm > radius_b_cm ? radius_a_cm : radius_b_cm;
+    const double reach = radius_a_cm + radius_b_cm + cutoff_radii * larger;
+    return reach * reach;
+}
 
 /// Which terms a kernel call evaluates. RuntimeTerms decides from the
 /// coefficients (a zero coefficient skips its term); FixedTerms fixes the

@@ -27,7 +27,36 @@ struct PhysicsParameters {
     double settle_energy_fraction = 0.0; ///< internal KE limit / one contact's |U(h_min)|
     double min_contact_time_s = 2.0e-5;  ///< least time the projectile has touched
     double stable_time_s = 2.0e-5;       ///< least time the contact graph is unchanged
+    // Fast-path knob: the van der Waals cut-off. Pairs other than the free
+    // projectile's feel no van der Waals force beyond a surface gap of
+    // vdw_cutoff_radii × the larger radius (dem/force_loop.hpp). 0 = off.
+    double vdw_cutoff_radii = 0.0;
+    // Fast-path knob: the short approach (growth/approach.hpp). The projectile
+    // starts on its line where the target's pull gives the relative motion an
+    // acceleration of approach_tolerance × v²/r₀, with the speed that pull
+    // would have given it. 0 = off (the full approach is stepped).
+    double approach_tolerance = 0.0;
 };
+
+/// The accuracy profiles (accuracy.md): `paper` is physics.md with every
+/// fast-path knob off; `fast` sets the knobs to the values docs/accuracy.md
+/// justifies. A profile sets only the knobs (dt_factor, the early end rule,
+/// the van der Waals cut-off, the short approach); the model's parameters
+/// are untouched.
+enum class Profile { paper, fast };
+
+/// Throws InputError naming the text and the allowed values ("paper", "fast").
+Profile parse_profile(std::string_view text);
+std::string_view to_string(Profile profile);
+/// Sets the knobs of `parameters` to those of `profile`.
+void apply_profile(PhysicsParameters& parameters, Profile profile);
+/// "paper" or "fast" when every knob has that profile's value, else "custom":
+/// what outputs record beside the knob values themselves.
+std::string_view profile_name(const PhysicsParameters& parameters);
+/// The parameters with every knob reset to the paper profile: what the random
+/// draws are keyed by, so that runs differing only in knobs see the same
+/// projectiles (common random numbers, a paired comparison).
+PhysicsParameters without_knobs(const PhysicsParameters& parameters);
 
 /// Mass of a solid sphere, m = (4/3)πρr³ (physics.md §2).
 double sphere_mass_g(double radius_cm, double density_g_cm3);
