@@ -72,7 +72,9 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
 void add_profile_option(CLI::App& cmd, std::string& profile) {
     cmd.add_option("--profile", profile,
                    "accuracy profile: paper (physics.md, every knob off) or fast (the knobs "
-                   "docs/accuracy.md justifies); knob options given beside it override it")
+                   "docs/accuracy.md measures; not yet shown to keep every mean within half a SE); "
+                   "knob options "
+                   "given beside it override it")
         ->capture_default_str();
 }
 

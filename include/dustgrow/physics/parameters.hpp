@@ -40,7 +40,8 @@ struct PhysicsParameters {
 
 /// The accuracy profiles (accuracy.md): `paper` is physics.md with every
 /// fast-path knob off; `fast` sets the knobs to the values docs/accuracy.md
-/// justifies. A profile sets only the knobs (dt_factor, the early end rule,
+/// measures (it does not yet show every ensemble mean within half a standard
+/// error). A profile sets only the knobs (dt_factor, the early end rule,
 /// the van der Waals cut-off, the short approach); the model's parameters
 /// are untouched.
 enum class Profile { paper, fast };
