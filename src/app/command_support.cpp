@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace dustgrow::app {
@@ -84,16 +85,11 @@ void resolve_profile(const CLI::App& cmd, const std::string& profile, PhysicsPar
     const PhysicsParameters given = p;
     p = preset;
     // Knobs typed on the command line win over the profile.
-    const std::pair<const char*, double PhysicsParameters::*> knobs[] = {
-        {"--dt-factor", &PhysicsParameters::dt_factor},
-        {"--settle-energy-fraction", &PhysicsParameters::settle_energy_fraction},
-        {"--min-contact-time-s", &PhysicsParameters::min_contact_time_s},
-        {"--stable-time-s", &PhysicsParameters::stable_time_s},
-        {"--vdw-cutoff-radii", &PhysicsParameters::vdw_cutoff_radii},
-        {"--approach-tolerance", &PhysicsParameters::approach_tolerance}};
-    for (const auto& [flag, member] : knobs) {
+    for (const AccuracyKnob& knob : accuracy_knobs) {
+        std::string flag = "--" + std::string(knob.name);
+        std::replace(flag.begin(), flag.end(), '_', '-');
         if (cmd.count(flag) > 0) {
-            p.*member = given.*member;
+            p.*knob.member = given.*knob.member;
         }
     }
 }

@@ -32,7 +32,7 @@ double combine(const double (&lane)[lanes]) {
 /// One pair of the far field: the force on i (0 for near pairs), whether the
 /// pair is near (near < 0), with the one-pair kernel's expressions.
 struct FarPair {
-    double fx, fy, fz, near;
+    double fx, fy, fz, near, distance_squared;
 };
 
 inline FarPair far_pair(double dx, double dy, double dz, double ri, double rj, double r3i,
@@ -43,7 +43,7 @@ inline FarPair far_pair(double dx, double dy, double dz, double ri, double rj, d
     const double far =
         vdw_far_force_over_distance(distance_squared, radius_sum, ri - rj, r3i * r3j, hamaker);
     const double scale = distance_squared < limit ? 0.0 : far;
-    return {dx * scale, dy * scale, dz * scale, distance_squared - limit};
+    return {dx * scale, dy * scale, dz * scale, distance_squared - limit, distance_squared};
 }
 
 /// Row i of the pair triangle, far field: for each j > i (k = j − i − 1) the
@@ -107,12 +107,9 @@ void far_field_list_row(const std::uint32_t* __restrict list, std::size_t count,
     double sz[lanes] = {};
     for (std::size_t t = 0; t < count; ++t) {
         const std::uint32_t j = list[t];
-        const double dx = x[j] - xi;
-        const double dy = y[j] - yi;
-        const double dz = z[j] - zi;
-        FarPair p = far_pair(dx, dy, dz, ri, r[j], r3i, r3[j], hamaker, h_min);
+        FarPair p = far_pair(x[j] - xi, y[j] - yi, z[j] - zi, ri, r[j], r3i, r3[j], hamaker, h_min);
         if (!row_exact && j != exact &&
-            dx * dx + dy * dy + dz * dz > vdw_cutoff_distance_squared(ri, r[j], cutoff)) {
+            p.distance_squared > vdw_cutoff_distance_squared(ri, r[j], cutoff)) {
             p.fx = 0.0;
             p.fy = 0.0;
             p.fz = 0.0;

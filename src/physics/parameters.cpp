@@ -59,28 +59,18 @@ void validate(const PhysicsParameters& p) {
 
 namespace {
 
-struct Knobs {
-    double dt_factor, settle_energy_fraction, min_contact_time_s, stable_time_s, vdw_cutoff_radii,
-        approach_tolerance;
-    bool operator==(const Knobs&) const = default;
-};
-
-Knobs knobs_of(const PhysicsParameters& p) {
-    return {p.dt_factor,     p.settle_energy_fraction, p.min_contact_time_s,
-            p.stable_time_s, p.vdw_cutoff_radii,       p.approach_tolerance};
-}
-
-// The fast profile's knob values; docs/accuracy.md measures each and says why.
-Knobs knobs_of(Profile profile) {
-    if (profile == Profile::paper) {
-        return knobs_of(PhysicsParameters{});
+/// The parameters with the knobs of `profile`: the paper defaults, or the
+/// fast values (docs/accuracy.md measures each).
+PhysicsParameters profile_knobs(Profile profile) {
+    PhysicsParameters p;
+    if (profile == Profile::fast) {
+        p.settle_energy_fraction = 0.01;
+        p.min_contact_time_s = 2.0e-5;
+        p.stable_time_s = 2.0e-5;
+        p.vdw_cutoff_radii = 3.0;
+        p.approach_tolerance = 1.0e-3;
     }
-    return {.dt_factor = 0.01,
-            .settle_energy_fraction = 0.01,
-            .min_contact_time_s = 2.0e-5,
-            .stable_time_s = 2.0e-5,
-            .vdw_cutoff_radii = 3.0,
-            .approach_tolerance = 1.0e-3};
+    return p;
 }
 
 } // namespace
@@ -100,18 +90,20 @@ std::string_view to_string(Profile profile) {
 }
 
 void apply_profile(PhysicsParameters& p, Profile profile) {
-    const Knobs k = knobs_of(profile);
-    p.dt_factor = k.dt_factor;
-    p.settle_energy_fraction = k.settle_energy_fraction;
-    p.min_contact_time_s = k.min_contact_time_s;
-    p.stable_time_s = k.stable_time_s;
-    p.vdw_cutoff_radii = k.vdw_cutoff_radii;
-    p.approach_tolerance = k.approach_tolerance;
+    const PhysicsParameters preset = profile_knobs(profile);
+    for (const AccuracyKnob& knob : accuracy_knobs) {
+        p.*knob.member = preset.*knob.member;
+    }
 }
 
 std::string_view profile_name(const PhysicsParameters& p) {
     for (const Profile profile : {Profile::paper, Profile::fast}) {
-        if (knobs_of(p) == knobs_of(profile)) {
+        const PhysicsParameters preset = profile_knobs(profile);
+        bool same = true;
+        for (const AccuracyKnob& knob : accuracy_knobs) {
+            same = same && p.*knob.member == preset.*knob.member;
+        }
+        if (same) {
             return to_string(profile);
         }
     }

@@ -46,6 +46,22 @@ struct PhysicsParameters {
 /// are untouched.
 enum class Profile { paper, fast };
 
+/// One accuracy knob: its parameter name (also its manifest key; the command
+/// line option is "--" + the name with '_' → '-') and its field.
+struct AccuracyKnob {
+    std::string_view name;
+    double PhysicsParameters::*member;
+};
+/// Every knob a profile sets.
+inline constexpr AccuracyKnob accuracy_knobs[] = {
+    {"dt_factor", &PhysicsParameters::dt_factor},
+    {"settle_energy_fraction", &PhysicsParameters::settle_energy_fraction},
+    {"min_contact_time_s", &PhysicsParameters::min_contact_time_s},
+    {"stable_time_s", &PhysicsParameters::stable_time_s},
+    {"vdw_cutoff_radii", &PhysicsParameters::vdw_cutoff_radii},
+    {"approach_tolerance", &PhysicsParameters::approach_tolerance},
+};
+
 /// Throws InputError naming the text and the allowed values ("paper", "fast").
 Profile parse_profile(std::string_view text);
 std::string_view to_string(Profile profile);
