@@ -199,6 +199,12 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
                          r.ejections, r.dt_retries, r.steps, r.wall_s);
         }
     };
+    control.on_retry = [](std::uint32_t index, std::uint32_t halvings, const std::string& failure) {
+        const std::string what =
+            index == 0 ? std::string("final relaxation") : "collision " + std::to_string(index);
+        spdlog::warn("{}: numerical failure ({}); redoing it with dt / {}", what, failure,
+                     1u << halvings);
+    };
     control.on_relax_progress = [&](const GrowthState& s) {
         if (terminal) {
             std::fprintf(stderr, "\r[grow] relaxing %5.1f %%   ",

@@ -367,6 +367,9 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                 }
                 ++record.dt_retries;
                 dt_divisor *= 2.0;
+                if (control.on_retry) {
+                    control.on_retry(index, record.dt_retries, run.failure);
+                }
             }
             if (run.end == RunEnd::stopped) {
                 return false;
@@ -542,6 +545,9 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
                                  " after 3 halvings of dt: " + failure);
         }
         ++state.relax_dt_retries;
+        if (control.on_retry) {
+            control.on_retry(0, state.relax_dt_retries, failure);
+        }
         state.relax_stable_since_step = 0;
         state.relax_graph_signature = 0;
         state.particles = state.relax_start_particles;

@@ -14,7 +14,10 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <map>
+#include <numeric>
 #include <thread>
+#include <vector>
 
 #ifndef DUSTGROW_TEST_THREADS
 #define DUSTGROW_TEST_THREADS 1
@@ -303,11 +306,24 @@ TEST(Growth, FastProfileSurvivesTheStabilityCases) {
 TEST(Growth, NumericalFailuresAreRetriedThenNamed) {
     GrowthParameters p = quick(GrowthMethod::collision, RadiusDistribution::constant, 3.0, 6, 3);
     p.physics.dt_factor = 2.0; // unstable contacts: needs one halving
-    const GrowthState recovered = grow(p);
+    // Every retry is reported as it happens, with the halvings so far and why.
+    std::map<std::uint32_t, std::vector<std::uint32_t>> reported;
+    GrowthControl control;
+    control.on_retry = [&](std::uint32_t index, std::uint32_t halvings,
+                           const std::string& failure) {
+        reported[index].push_back(halvings);
+        EXPECT_FALSE(failure.empty());
+    };
+    const GrowthState recovered = grow(p, control);
     for (const CollisionRecord& r : recovered.collisions) {
         EXPECT_GE(r.dt_retries, 1u);
         EXPECT_LE(r.dt_retries, 3u);
+        std::vector<std::uint32_t> expected(r.dt_retries);
+        std::iota(expected.begin(), expected.end(), 1u);
+        EXPECT_EQ(reported[r.index], expected) << "collision " << r.index;
     }
+    const std::uint32_t relax_retries = recovered.relax_dt_retries;
+    EXPECT_EQ(reported[0].size(), relax_retries);
     EXPECT_TRUE(is_connected(recovered.particles));
 
     p.physics.dt_factor = 16.0; // still unstable after three halvings
@@ -329,6 +345,11 @@ TEST(Growth, NumericalFailuresAreRetriedThenNamed) {
                                          dir + "/f.h5");
     EXPECT_EQ(r.status, 1) << r.err;
     EXPECT_NE(r.err.find("numerical failure in collision 1"), std::string::npos) << r.err;
+    // ... after a warning for each halving, naming what failed.
+    for (const char* part : {"collision 1: numerical failure (", "redoing it with dt / 2",
+                             "redoing it with dt / 4", "redoing it with dt / 8"}) {
+        EXPECT_NE(r.err.find(part), std::string::npos) << part << "\n" << r.err;
+    }
     const GrowthState saved = read_growth_file(dir + "/f.h5");
     EXPECT_TRUE(all_finite(saved.particles));
     EXPECT_EQ(saved.collisions.size(), 0u);

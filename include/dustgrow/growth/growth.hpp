@@ -28,9 +28,9 @@ struct CollisionRecord {
     double offset_2_cm = 0.0;
     std::uint32_t attempts = 0; ///< attempts with fresh draws (1 + ejections)
     std::uint32_t misses = 0; ///< placements that missed (collision) or offsets rejected (sticking)
-    std::uint32_t ejections = 0;  ///< attempts that ended with a monomer ejected
-    std::uint32_t dt_retries = 0; ///< dt halvings after numerical failures
-    std::uint64_t steps = 0;      ///< integration steps of the accepted run
+    std::uint32_t ejections = 0;          ///< attempts that ended with a monomer ejected
+    std::uint32_t dt_retries = 0;         ///< dt halvings after numerical failures
+    std::uint64_t steps = 0;              ///< integration steps of the accepted run
     double time_to_first_contact_s = 0.0; ///< stepped (after any short approach)
     /// The short approach (0 when off): how far along its line the projectile
     /// started beyond the paper's start, and the time that stretch would take.
@@ -109,6 +109,11 @@ struct GrowthControl {
     std::function<void(const GrowthState&)> checkpoint;
     std::function<void(const GrowthState&, const CollisionRecord&)> on_collision;
     std::function<void(const GrowthState&)> on_relax_progress;
+    /// Called when a collision (index, from 1) or the final relaxation (index
+    /// 0) failed numerically and is redone with dt halved: the halvings so far
+    /// (1 to 3) and what went wrong.
+    std::function<void(std::uint32_t index, std::uint32_t halvings, const std::string& failure)>
+        on_retry;
 };
 
 enum class GrowthStatus { complete, stopped };
