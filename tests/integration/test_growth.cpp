@@ -322,8 +322,7 @@ TEST(Growth, NumericalFailuresAreRetriedThenNamed) {
         std::iota(expected.begin(), expected.end(), 1u);
         EXPECT_EQ(reported[r.index], expected) << "collision " << r.index;
     }
-    const std::uint32_t relax_retries = recovered.relax_dt_retries;
-    EXPECT_EQ(reported[0].size(), relax_retries);
+    EXPECT_EQ(reported[0].size(), std::size_t{recovered.relax_dt_retries});
     EXPECT_TRUE(is_connected(recovered.particles));
 
     p.physics.dt_factor = 16.0; // still unstable after three halvings
