@@ -37,6 +37,7 @@ add_library(dustgrow_growth STATIC
     growth/sampling.cpp
     growth/settling.cpp
     growth/approach.cpp
+    growth/failure_watch.cpp
     growth/growth.cpp)
 target_link_libraries(dustgrow_growth PUBLIC dustgrow_dem)
 

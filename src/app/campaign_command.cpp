@@ -153,8 +153,8 @@ int run_validate(const CampaignOptions& o) {
 Summary summary_of(const CampaignArchive& a) {
     std::set<std::uint64_t> ids;
     try {
-        for (const Task& t :
-             expand_tasks(parse_manifest(a.header.manifest_text, a.header.manifest_source))) {
+        for (const Task& t : expand_tasks(parse_archived_manifest(
+                 a.header.manifest_text, a.header.manifest_source, a.header.physics_text))) {
             ids.insert(t.id);
         }
     } catch (const Error&) {
@@ -173,7 +173,9 @@ Summary summary_of(const CampaignArchive& a) {
 
 std::vector<Metric> metrics_of(const CampaignArchive& a) {
     try {
-        return parse_manifest(a.header.manifest_text, a.header.manifest_source).metrics;
+        return parse_archived_manifest(a.header.manifest_text, a.header.manifest_source,
+                                       a.header.physics_text)
+            .metrics;
     } catch (const Error&) {
         return {std::begin(all_metrics), std::end(all_metrics)};
     }
@@ -244,7 +246,8 @@ LiveStatus status_from_archive(const CampaignArchive& a) {
     }
     std::map<GroupKey, LiveStatus::Group> groups;
     try {
-        const Manifest m = parse_manifest(a.header.manifest_text, a.header.manifest_source);
+        const Manifest m = parse_archived_manifest(a.header.manifest_text, a.header.manifest_source,
+                                                   a.header.physics_text);
         for (const Task& t : expand_tasks(m)) {
             LiveStatus::Group& g = groups[group_of(t.coordinates)];
             ++g.total;
@@ -551,7 +554,8 @@ std::string result_difference(const ArchivedTask& x, const ArchivedTask& y) {
         return "radii_cm";
     }
     if (a.collisions != b.collisions || a.misses != b.misses || a.ejections != b.ejections ||
-        a.dt_retries != b.dt_retries || a.steps != b.steps) {
+        a.dt_retries != b.dt_retries || a.steps != b.steps || a.retried_steps != b.retried_steps ||
+        a.discarded_steps != b.discarded_steps) {
         return "growth statistics";
     }
     if (a.metrics.size() != b.metrics.size()) {

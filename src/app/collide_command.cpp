@@ -58,6 +58,7 @@ std::string to_json(const TwoBodyResult& r, const PhysicsParameters& knobs) {
     JsonObject o;
     o.string("profile", profile_name(knobs))
         .number("dt_factor", knobs.dt_factor)
+        .string("hysteresis", to_string(knobs.hysteresis))
         .number("dt_s", r.dt_s)
         .integer("steps", static_cast<long long>(r.steps))
         .number("k_in_dyn_cm", r.k_in_dyn_cm)
@@ -112,8 +113,9 @@ CommandAction add_collide_command(CLI::App& app) {
             if (options->json) {
                 std::printf("%s\n", to_json(result, k).c_str());
             } else {
-                std::printf("profile %s (dt_factor %s)\n", std::string(profile_name(k)).c_str(),
-                            format_exact(k.dt_factor).c_str());
+                std::printf("profile %s (dt_factor %s), %s hysteresis\n",
+                            std::string(profile_name(k)).c_str(), format_exact(k.dt_factor).c_str(),
+                            std::string(to_string(k.hysteresis)).c_str());
                 print_table(result);
             }
             return static_cast<int>(exit_ok);

@@ -27,6 +27,7 @@ const std::map<std::string, std::string>& physics_option_names() {
         {"vdw_cutoff_radii", "--vdw-cutoff-radii"},
         {"approach_tolerance", "--approach-tolerance"},
         {"profile", "--profile"},
+        {"hysteresis", "--hysteresis"},
     };
     return names;
 }
@@ -68,6 +69,12 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
                    "accuracy knob: start the projectile where the target's pull reaches this "
                    "fraction of v^2/r0 (energy-conserving speed); 0 = off, the paper")
         ->capture_default_str();
+    cmd.add_option_function<std::string>(
+           "--hysteresis", [&p](const std::string& text) { p.hysteresis = parse_hysteresis(text); },
+           "loading switch of the contact spring: clamped (the default, physics.md 3.2: the "
+           "loading surplus never more than stops the approach within one step) or literal (the "
+           "paper's switch stepped as written; to measure what the clamp changes)")
+        ->check(CLI::IsMember({"clamped", "literal"}));
 }
 
 void add_profile_option(CLI::App& cmd, std::string& profile) {

@@ -119,7 +119,7 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
             return exit_bad_input;
         }
         const std::string difference =
-            first_difference(canonical_text(state.parameters), canonical_text(p));
+            parameter_difference(canonical_text(state.parameters), canonical_text(p));
         if (!difference.empty() || state.parameters.seed != p.seed) {
             std::fprintf(stderr,
                          "%s: cannot resume %s: it was grown with other parameters (%s); give "
@@ -150,9 +150,11 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
     {
         const PhysicsParameters& k = state.parameters.physics;
         spdlog::info("profile {}: dt_factor {}, settle_energy_fraction {}, min_contact_time_s {}, "
-                     "stable_time_s {}, vdw_cutoff_radii {}, approach_tolerance {}",
+                     "stable_time_s {}, vdw_cutoff_radii {}, approach_tolerance {}; model revision "
+                     "{}, {} hysteresis",
                      profile_name(k), k.dt_factor, k.settle_energy_fraction, k.min_contact_time_s,
-                     k.stable_time_s, k.vdw_cutoff_radii, k.approach_tolerance);
+                     k.stable_time_s, k.vdw_cutoff_radii, k.approach_tolerance, k.model_revision,
+                     to_string(k.hysteresis));
     }
     RunProvenance provenance;
     provenance.threads = o.threads;
@@ -194,16 +196,18 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
             std::fflush(stderr);
         } else {
             spdlog::info("collision {}/{}: r_p {:.4g} cm, v {:.4g} cm/s, misses {}, ejections {}, "
-                         "dt retries {}, {} steps, {:.2f} s",
+                         "dt retries {}, {} steps (+{} retried, +{} discarded), {:.2f} s",
                          done, s.collisions_total(), r.projectile_radius_cm, r.speed_cm_s, r.misses,
-                         r.ejections, r.dt_retries, r.steps, r.wall_s);
+                         r.ejections, r.dt_retries, r.steps, r.retried_steps, r.discarded_steps,
+                         r.wall_s);
         }
     };
-    control.on_retry = [](std::uint32_t index, std::uint32_t halvings, const std::string& failure) {
+    control.on_retry = [](std::uint32_t index, std::uint32_t halvings, std::uint64_t steps,
+                          const std::string& failure) {
         const std::string what =
             index == 0 ? std::string("final relaxation") : "collision " + std::to_string(index);
-        spdlog::warn("{}: numerical failure ({}); redoing it with dt / {}", what, failure,
-                     1u << halvings);
+        spdlog::warn("{}: numerical failure ({}); {} steps redone with dt / {}", what, failure,
+                     steps, 1u << halvings);
     };
     control.on_relax_progress = [&](const GrowthState& s) {
         if (terminal) {
@@ -241,26 +245,37 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
         write_text_output(o, state, state_path);
     }
     std::uint64_t steps = 0;
+    std::uint64_t retried = 0;
+    std::uint64_t discarded = 0;
     double collision_wall = 0.0;
     for (const CollisionRecord& r : state.collisions) {
         steps += r.steps;
+        retried += r.retried_steps;
+        discarded += r.discarded_steps;
         collision_wall += r.wall_s;
     }
+    const std::uint64_t every_step = steps + retried + discarded;
     const double collisions = std::max<double>(1.0, static_cast<double>(state.collisions.size()));
     std::printf("grew %zu monomers (%s, %s, T = %s K, seed %llu) into %s\n", state.particles.size(),
                 std::string(to_string(p.method)).c_str(),
                 std::string(to_string(p.distribution)).c_str(),
                 format_exact(p.temperature_K).c_str(), static_cast<unsigned long long>(p.seed),
                 o.out.c_str());
-    std::printf("  collisions: %zu, %.4g steps and %.3g s each on average, %.3g steps/s\n",
+    std::printf("  collisions: %zu, %.4g steps and %.3g s each on average (%.3g %% more steps "
+                "redone after dt halvings, %.3g %% discarded with misses and ejections), %.3g "
+                "steps/s\n",
                 state.collisions.size(), static_cast<double>(steps) / collisions,
                 collision_wall / collisions,
-                collision_wall > 0 ? static_cast<double>(steps) / collision_wall : 0.0);
-    std::printf("  relaxation: %llu steps, %.3g s, %.3g steps/s, %.1f %% of the wall time\n",
-                static_cast<unsigned long long>(state.relax_steps_done), state.relax_wall_s,
-                state.relax_wall_s > 0
-                    ? static_cast<double>(state.relax_steps_done) / state.relax_wall_s
-                    : 0.0,
+                100.0 * static_cast<double>(retried) / std::max<double>(1.0, steps),
+                100.0 * static_cast<double>(discarded) / std::max<double>(1.0, steps),
+                collision_wall > 0 ? static_cast<double>(every_step) / collision_wall : 0.0);
+    const std::uint64_t relax_every_step = state.relax_steps_done + state.relax_retried_steps;
+    std::printf("  relaxation: %llu steps (%llu more redone after dt halvings), %.3g s, %.3g "
+                "steps/s, %.1f %% of the wall time\n",
+                static_cast<unsigned long long>(state.relax_steps_done),
+                static_cast<unsigned long long>(state.relax_retried_steps), state.relax_wall_s,
+                state.relax_wall_s > 0 ? static_cast<double>(relax_every_step) / state.relax_wall_s
+                                       : 0.0,
                 100.0 * state.relax_wall_s / std::max(1e-300, state.relax_wall_s + collision_wall));
     return exit_ok;
 }

@@ -119,6 +119,8 @@ void write_parameters(const hdf5::File& f, const GrowthParameters& p) {
     hdf5::set_attribute(f, g, "stable_time_s", x.stable_time_s);
     hdf5::set_attribute(f, g, "vdw_cutoff_radii", x.vdw_cutoff_radii);
     hdf5::set_attribute(f, g, "approach_tolerance", x.approach_tolerance);
+    hdf5::set_attribute(f, g, "hysteresis", std::string(to_string(x.hysteresis)));
+    hdf5::set_attribute(f, g, "model_revision", static_cast<std::uint64_t>(x.model_revision));
     hdf5::set_attribute(f, g, "profile", std::string(profile_name(x)));
     hdf5::set_attribute(f, g, "canonical_text", canonical_text(p));
 }
@@ -160,6 +162,19 @@ GrowthParameters read_parameters(const hdf5::File& f) {
     if (hdf5::has_attribute(f, g, "approach_tolerance")) {
         x.approach_tolerance = hdf5::get_double(f, g, "approach_tolerance");
     }
+    // Files of the first wave have neither: model revision 1, whose spring
+    // switch was the literal one.
+    x.model_revision = hdf5::has_attribute(f, g, "model_revision")
+                           ? static_cast<std::uint32_t>(hdf5::get_u64(f, g, "model_revision"))
+                           : 1U;
+    x.hysteresis = Hysteresis::literal;
+    if (hdf5::has_attribute(f, g, "hysteresis")) {
+        try {
+            x.hysteresis = parse_hysteresis(hdf5::get_string(f, g, "hysteresis"));
+        } catch (const InputError& e) {
+            throw ArchiveError(f.path + ": /parameters: " + e.what());
+        }
+    }
     if (hdf5::get_u64(f, g, "task_identity") != task_identity(p)) {
         throw ArchiveError(f.path + ": /parameters do not match their task identity (corrupt)");
     }
@@ -194,6 +209,13 @@ void write_collisions(const hdf5::File& f, const std::vector<CollisionRecord>& r
                     "halvings of dt after numerical failures");
     hdf5::write_u64(f, g + "/steps", column(rows, &CollisionRecord::steps),
                     "integration steps of the accepted run");
+    hdf5::write_u64(f, g + "/retried_steps", column(rows, &CollisionRecord::retried_steps),
+                    "integration steps of runs that failed numerically and were redone with dt "
+                    "halved");
+    hdf5::write_u64(f, g + "/discarded_steps", column(rows, &CollisionRecord::discarded_steps),
+                    "integration steps of missed placements and of attempts that ejected a "
+                    "monomer (steps + retried_steps + discarded_steps: every step of the "
+                    "collision)");
     hdf5::write_doubles(f, g + "/time_to_first_contact_s",
                         column(rows, &CollisionRecord::time_to_first_contact_s), {n}, "s",
                         "simulated time from launch to the projectile's first contact");
@@ -207,6 +229,14 @@ void write_collisions(const hdf5::File& f, const std::vector<CollisionRecord>& r
                         column(rows, &CollisionRecord::energy_change_erg), {n}, "erg",
                         "E_low = KE + U_vdW + sum k_out delta^2/4 at the end of the accepted run "
                         "minus at its start");
+    hdf5::write_doubles(f, g + "/energy_rise_erg", column(rows, &CollisionRecord::energy_rise_erg),
+                        {n}, "erg",
+                        "the accepted run's largest rise of E_low above its running minimum "
+                        "(what the energy rule judges)");
+    hdf5::write_doubles(f, g + "/energy_window_rise_erg",
+                        column(rows, &CollisionRecord::energy_window_rise_erg), {n}, "erg",
+                        "the accepted run's largest rise of E_low between two checks 1024 steps "
+                        "apart");
     hdf5::write_doubles(f, g + "/wall_s", column(rows, &CollisionRecord::wall_s), {n}, "s",
                         "wall-clock time of the collision (not a function of the inputs)");
 }
@@ -244,6 +274,23 @@ std::vector<CollisionRecord> read_collisions(const hdf5::File& f) {
     if (steps.size() != n) {
         throw ArchiveError(f.path + ": " + g + "/steps has the wrong length");
     }
+    const auto optional_u64 = [&](const char* name) {
+        if (!hdf5::exists(f, g + "/" + name)) {
+            return std::vector<std::uint64_t>(n, 0); // older files
+        }
+        auto v = hdf5::read_u64(f, g + "/" + name);
+        if (v.size() != n) {
+            throw ArchiveError(f.path + ": " + g + "/" + name + " has the wrong length");
+        }
+        return v;
+    };
+    const auto optional_doubles = [&](const char* name) {
+        return hdf5::exists(f, g + "/" + name) ? doubles(name) : std::vector<double>(n, 0.0);
+    };
+    const auto retried = optional_u64("retried_steps");
+    const auto discarded = optional_u64("discarded_steps");
+    const auto rise = optional_doubles("energy_rise_erg");
+    const auto window_rise = optional_doubles("energy_window_rise_erg");
     const bool short_approach = hdf5::exists(f, g + "/approach_skipped_s");
     const auto skipped_cm =
         short_approach ? doubles("approach_skipped_cm") : std::vector<double>(n, 0.0);
@@ -262,6 +309,10 @@ std::vector<CollisionRecord> read_collisions(const hdf5::File& f) {
         r.ejections = ejections[k];
         r.dt_retries = retries[k];
         r.steps = steps[k];
+        r.retried_steps = retried[k];
+        r.discarded_steps = discarded[k];
+        r.energy_rise_erg = rise[k];
+        r.energy_window_rise_erg = window_rise[k];
         r.time_to_first_contact_s = contact[k];
         r.approach_skipped_cm = skipped_cm[k];
         r.approach_skipped_s = skipped_s[k];
@@ -275,10 +326,12 @@ void write_contacts(const hdf5::File& f, const std::string& prefix, const Contac
                     const std::string& when) {
     std::vector<std::uint32_t> pairs;
     std::vector<double> distances;
+    std::vector<double> elastic;
     std::vector<std::uint8_t> loading;
     for (const Contact& c : contacts) {
         pairs.insert(pairs.end(), {c.a, c.b});
         distances.push_back(c.distance_cm);
+        elastic.push_back(c.elastic_dyn);
         loading.push_back(c.loading ? 1 : 0);
     }
     const hsize_t m = contacts.size();
@@ -287,7 +340,10 @@ void write_contacts(const hdf5::File& f, const std::string& prefix, const Contac
     hdf5::write_doubles(f, prefix + "contact_distance_cm", distances, {m}, "cm",
                         "their centre distances (the loading/unloading history)");
     hdf5::write_u8(f, prefix + "contact_loading", loading,
-                   "1 where k_in acted (approaching), 0 where k_out acted");
+                   "1 where the pair was approaching (d < d_prev: the loading surplus acted, "
+                   "clamped or not), 0 where k_out alone acted");
+    hdf5::write_doubles(f, prefix + "contact_elastic_dyn", elastic, {m}, "dyn",
+                        "the elastic force |F_el| that acted (its stored energy |F_el| delta/2)");
 }
 
 ContactList read_contacts(const hdf5::File& f, const std::string& prefix, std::size_t n) {
@@ -295,7 +351,12 @@ ContactList read_contacts(const hdf5::File& f, const std::string& prefix, std::s
     const auto pairs = hdf5::read_u32(f, prefix + "contact_pairs", &dims);
     const auto distances = hdf5::read_doubles(f, prefix + "contact_distance_cm");
     const auto loading = hdf5::read_u8(f, prefix + "contact_loading");
-    if (pairs.size() != 2 * distances.size() || loading.size() != distances.size()) {
+    // Files of model revision 1 did not store |F_el| (they cannot resume here).
+    const bool with_elastic = hdf5::exists(f, prefix + "contact_elastic_dyn");
+    const auto elastic = with_elastic ? hdf5::read_doubles(f, prefix + "contact_elastic_dyn")
+                                      : std::vector<double>(distances.size(), 0.0);
+    if (pairs.size() != 2 * distances.size() || loading.size() != distances.size() ||
+        elastic.size() != distances.size()) {
         throw ArchiveError(f.path + ": the contact history datasets disagree in length");
     }
     if (!distances.empty() && (dims.size() != 2 || dims[1] != 2)) {
@@ -303,7 +364,7 @@ ContactList read_contacts(const hdf5::File& f, const std::string& prefix, std::s
     }
     ContactList contacts;
     for (std::size_t k = 0; k < distances.size(); ++k) {
-        const Contact c{pairs[2 * k], pairs[2 * k + 1], distances[k], loading[k] != 0};
+        const Contact c{pairs[2 * k], pairs[2 * k + 1], distances[k], loading[k] != 0, elastic[k]};
         if (c.a >= c.b || c.b >= n) {
             throw ArchiveError(f.path + ": contact " + std::to_string(k) + " names no valid pair");
         }
@@ -427,10 +488,16 @@ void write_growth_contents(const hdf5::File& f, const GrowthState& state,
     }
     hdf5::set_attribute(f, "/state", "relax_steps_done", state.relax_steps_done);
     hdf5::set_attribute(f, "/state", "relax_steps_total", state.relax_steps_total);
-    hdf5::set_attribute(f, "/state", "relax_energy_start_erg", state.relax_energy_start_erg);
+    const EnergyWatch& watch = state.relax_energy;
+    hdf5::set_attribute(f, "/state", "relax_energy_start_erg", watch.start_erg);
+    hdf5::set_attribute(f, "/state", "relax_energy_minimum_erg", watch.minimum_erg);
+    hdf5::set_attribute(f, "/state", "relax_energy_last_erg", watch.last_erg);
+    hdf5::set_attribute(f, "/state", "relax_energy_rise_erg", watch.largest_rise_erg);
+    hdf5::set_attribute(f, "/state", "relax_energy_window_rise_erg", watch.largest_window_rise_erg);
     hdf5::set_attribute(f, "/state", "relax_wall_s", state.relax_wall_s);
     hdf5::set_attribute(f, "/state", "relax_dt_retries",
                         static_cast<std::uint64_t>(state.relax_dt_retries));
+    hdf5::set_attribute(f, "/state", "relax_retried_steps", state.relax_retried_steps);
     hdf5::set_attribute(f, "/state", "relax_graph_signature", state.relax_graph_signature);
     hdf5::set_attribute(f, "/state", "relax_stable_since_step", state.relax_stable_since_step);
 
@@ -519,10 +586,23 @@ GrowthState read_growth_contents(const hdf5::File& f) {
     state.collisions = read_collisions(f);
     state.relax_steps_done = hdf5::get_u64(f, "/state", "relax_steps_done");
     state.relax_steps_total = hdf5::get_u64(f, "/state", "relax_steps_total");
-    state.relax_energy_start_erg = hdf5::get_double(f, "/state", "relax_energy_start_erg");
+    EnergyWatch& watch = state.relax_energy;
+    watch.start_erg = hdf5::get_double(f, "/state", "relax_energy_start_erg");
+    // Attributes newer than model revision 1 (whose files cannot resume here).
+    const auto optional_double = [&](const char* name, double absent) {
+        return hdf5::has_attribute(f, "/state", name) ? hdf5::get_double(f, "/state", name)
+                                                      : absent;
+    };
+    watch.minimum_erg = optional_double("relax_energy_minimum_erg", watch.start_erg);
+    watch.last_erg = optional_double("relax_energy_last_erg", watch.start_erg);
+    watch.largest_rise_erg = optional_double("relax_energy_rise_erg", 0.0);
+    watch.largest_window_rise_erg = optional_double("relax_energy_window_rise_erg", 0.0);
     state.relax_wall_s = hdf5::get_double(f, "/state", "relax_wall_s");
     state.relax_dt_retries =
         static_cast<std::uint32_t>(hdf5::get_u64(f, "/state", "relax_dt_retries"));
+    state.relax_retried_steps = hdf5::has_attribute(f, "/state", "relax_retried_steps")
+                                    ? hdf5::get_u64(f, "/state", "relax_retried_steps")
+                                    : 0;
     state.relax_graph_signature = hdf5::get_u64(f, "/state", "relax_graph_signature");
     state.relax_stable_since_step = hdf5::get_u64(f, "/state", "relax_stable_since_step");
     if (hdf5::exists(f, "/trajectory")) {

@@ -50,6 +50,8 @@ void write_task(const hdf5::File& f, const ArchivedTask& t) {
     hdf5::set_attribute(f, g, "ejections", r.ejections);
     hdf5::set_attribute(f, g, "dt_retries", r.dt_retries);
     hdf5::set_attribute(f, g, "steps", r.steps);
+    hdf5::set_attribute(f, g, "retried_steps", r.retried_steps);
+    hdf5::set_attribute(f, g, "discarded_steps", r.discarded_steps);
     hdf5::set_attribute(f, g, "growth_wall_s", r.growth_wall_s);
     hdf5::set_attribute(f, g, "metrics_wall_s", r.metrics_wall_s);
     hdf5::set_attribute(f, g, "crash_retries", static_cast<std::uint64_t>(r.crash_retries));
@@ -254,6 +256,10 @@ CampaignArchive read_campaign_archive(const std::string& path) {
         r.ejections = hdf5::get_u64(f, g, "ejections");
         r.dt_retries = hdf5::get_u64(f, g, "dt_retries");
         r.steps = hdf5::get_u64(f, g, "steps");
+        if (hdf5::has_attribute(f, g, "retried_steps")) { // absent in first-wave archives
+            r.retried_steps = hdf5::get_u64(f, g, "retried_steps");
+            r.discarded_steps = hdf5::get_u64(f, g, "discarded_steps");
+        }
         r.growth_wall_s = hdf5::get_double(f, g, "growth_wall_s");
         r.metrics_wall_s = hdf5::get_double(f, g, "metrics_wall_s");
         r.crash_retries = static_cast<std::uint32_t>(hdf5::get_u64(f, g, "crash_retries"));

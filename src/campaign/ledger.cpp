@@ -19,7 +19,11 @@ namespace dustgrow::campaign {
 
 namespace {
 
-constexpr char magic[] = "DGLEDG01";
+/// Format 2 (model revision 2) records every step of a task; format 1 is the
+/// first wave's, which is read (for status and the refusal that names its
+/// physics) but never extended.
+constexpr char magic[] = "DGLEDG02";
+constexpr char first_wave_magic[] = "DGLEDG01";
 constexpr std::size_t magic_size = 8;
 constexpr std::size_t record_overhead = 4 + 1 + 8;
 
@@ -48,7 +52,7 @@ void end_unclean(LedgerState& state, std::uint64_t id, Flight& f) {
 }
 
 void apply(LedgerState& state, LedgerRecord type, const std::string& payload,
-           std::map<std::uint64_t, Flight>& in_flight) {
+           std::map<std::uint64_t, Flight>& in_flight, RecordFormat format) {
     ByteReader in(payload);
     switch (type) {
     case LedgerRecord::open:
@@ -78,7 +82,7 @@ void apply(LedgerState& state, LedgerRecord type, const std::string& payload,
         in_flight[in.u64()].progressed = true;
         break;
     case LedgerRecord::finished: {
-        TaskRecord record = decode_task_record(in);
+        TaskRecord record = decode_task_record(in, format);
         const std::uint64_t id = record.result.task_id;
         in_flight[id] = {};
         state.results[id] = std::move(record);
@@ -93,12 +97,16 @@ void apply(LedgerState& state, LedgerRecord type, const std::string& payload,
 /// Parses `bytes`; returns the length of the good prefix. Throws for
 /// corruption that is not a torn tail.
 std::size_t replay(const std::string& path, const std::string& bytes, LedgerState& state) {
-    if (bytes.size() < magic_size || bytes.compare(0, magic_size, magic) != 0) {
+    const bool first_wave =
+        bytes.size() >= magic_size && bytes.compare(0, magic_size, first_wave_magic) == 0;
+    if (!first_wave && (bytes.size() < magic_size || bytes.compare(0, magic_size, magic) != 0)) {
         if (bytes.size() < magic_size && std::string(magic).compare(0, bytes.size(), bytes) == 0) {
             return 0; // torn while being created
         }
-        fail(path, "not a dustgrow campaign ledger (no DGLEDG01 header)");
+        fail(path, "not a dustgrow campaign ledger (no DGLEDG02 or DGLEDG01 header)");
     }
+    state.format = first_wave ? 1 : 2;
+    const RecordFormat format = first_wave ? RecordFormat::first_wave : RecordFormat::current;
     std::map<std::uint64_t, Flight> in_flight;
     std::size_t offset = magic_size;
     while (offset < bytes.size()) {
@@ -124,7 +132,7 @@ std::size_t replay(const std::string& path, const std::string& bytes, LedgerStat
                            "the file is left as it is");
         }
         try {
-            apply(state, static_cast<LedgerRecord>(type), payload, in_flight);
+            apply(state, static_cast<LedgerRecord>(type), payload, in_flight, format);
         } catch (const Error& e) {
             fail(path, "record at byte " + std::to_string(offset) + ": " + e.what());
         }
@@ -195,6 +203,12 @@ Ledger Ledger::open(const std::string& path, const std::string& physics_text,
     LedgerState state;
     const std::string bytes = read_all(path);
     std::size_t good = replay(path, bytes, state);
+    if (state.format == 1) {
+        ::close(fd);
+        fail(path, "written by the first wave's dustgrow (ledger format 1, " +
+                       std::string(describe_model_revision(1)) +
+                       "); it is read but never extended: give another --archive");
+    }
     if (good > 0 && state.physics_text.empty() && state.campaign_name.empty() &&
         state.records <= 1) {
         good = 0; // torn while being created: no complete open record yet

@@ -480,7 +480,7 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
     if (table == nullptr) {
         return;
     }
-    std::vector<std::string_view> keys = {"profile"};
+    std::vector<std::string_view> keys = {"profile", "hysteresis"};
     for (const PhysicsField& f : physics_fields) {
         keys.push_back(f.name);
     }
@@ -495,6 +495,11 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
         if (const toml::node* node = table->get(f.name)) {
             m.physics.*f.member = in.number_value(*node, "physics." + std::string(f.name));
         }
+    }
+    if (const toml::node* node = table->get("hysteresis")) {
+        constexpr std::string_view switches[] = {"clamped", "literal"};
+        m.physics.hysteresis =
+            parse_hysteresis(switches[in.choice(*node, "physics.hysteresis", switches)]);
     }
     // What is recorded: "paper" or "fast" when the knobs are exactly that
     // profile's, "custom" otherwise.
@@ -718,12 +723,26 @@ std::vector<Task> expand_tasks(const Manifest& manifest) {
     return tasks;
 }
 
+Manifest parse_archived_manifest(std::string_view text, std::string_view source,
+                                 const std::string& physics_text) {
+    Manifest m = parse_manifest(text, source);
+    m.physics.model_revision = model_revision_of(physics_text);
+    if (m.physics.model_revision == 1) {
+        m.physics.hysteresis = Hysteresis::literal;
+    }
+    return m;
+}
+
 std::string campaign_physics_text(const Manifest& manifest) {
     std::string out = "profile = " + manifest.profile + "\n";
     for (const PhysicsField& f : physics_fields) {
         out.append(f.name).append(" = ").append(format_exact(manifest.physics.*f.member));
         out += '\n';
     }
+    // The model lines (absent in the first wave's archives and ledgers, which
+    // are then refused with the revision named).
+    out += "model_revision = " + std::to_string(manifest.physics.model_revision) + "\n";
+    out += "hysteresis = " + std::string(to_string(manifest.physics.hysteresis)) + "\n";
     out += canonical_text(manifest.metric_options);
     out += "metrics = ";
     for (std::size_t i = 0; i < manifest.metrics.size(); ++i) {

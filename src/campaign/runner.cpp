@@ -588,7 +588,7 @@ std::string Master::prepare() {
     }
     if (kind == ArchiveKind::campaign) {
         const CampaignArchive stored = read_campaign_archive(paths_.archive);
-        const std::string difference = first_difference(stored.header.physics_text, physics);
+        const std::string difference = parameter_difference(stored.header.physics_text, physics);
         if (!difference.empty()) {
             return paths_.archive + " holds a campaign with other physics or metric settings (" +
                    difference +
@@ -603,7 +603,7 @@ std::string Master::prepare() {
     }
     if (have_ledger) {
         const LedgerState stored = Ledger::read(paths_.ledger);
-        const std::string difference = first_difference(stored.physics_text, physics);
+        const std::string difference = parameter_difference(stored.physics_text, physics);
         if (!stored.physics_text.empty() && !difference.empty()) {
             return paths_.ledger + " records a campaign with other physics or metric settings (" +
                    difference +

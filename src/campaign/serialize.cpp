@@ -59,9 +59,11 @@ void encode(ByteWriter& out, const TaskResult& r) {
         out.doubles(s.positions_cm);
         out.doubles(s.radii_cm);
     }
+    out.u64(r.retried_steps);
+    out.u64(r.discarded_steps);
 }
 
-TaskResult decode_task_result(ByteReader& in) {
+TaskResult decode_task_result(ByteReader& in, RecordFormat format) {
     TaskResult r;
     r.task_id = in.u64();
     r.failed = in.boolean();
@@ -94,6 +96,10 @@ TaskResult decode_task_result(ByteReader& in) {
         s.radii_cm = in.doubles();
         r.trajectory.push_back(std::move(s));
     }
+    if (format == RecordFormat::current) {
+        r.retried_steps = in.u64();
+        r.discarded_steps = in.u64();
+    }
     return r;
 }
 
@@ -109,7 +115,7 @@ void encode(ByteWriter& out, const TaskRecord& t) {
     encode(out, t.result);
 }
 
-TaskRecord decode_task_record(ByteReader& in) {
+TaskRecord decode_task_record(ByteReader& in, RecordFormat format) {
     TaskRecord t;
     TaskCoordinates& c = t.coordinates;
     c.method = static_cast<GrowthMethod>(in.u8());
@@ -119,7 +125,7 @@ TaskRecord decode_task_record(ByteReader& in) {
     c.replica = in.u32();
     t.seed = in.u64();
     t.parameters_text = in.str();
-    t.result = decode_task_result(in);
+    t.result = decode_task_result(in, format);
     return t;
 }
 

@@ -34,8 +34,11 @@ TaskResult result_of(const Task& task, const GrowthState& state) {
         r.ejections += c.ejections;
         r.dt_retries += c.dt_retries;
         r.steps += c.steps;
+        r.retried_steps += c.retried_steps;
+        r.discarded_steps += c.discarded_steps;
         r.growth_wall_s += c.wall_s;
     }
+    r.retried_steps += state.relax_retried_steps;
     r.dt_retries += state.relax_dt_retries;
     r.steps += state.relax_steps_done;
     r.growth_wall_s += state.relax_wall_s;

@@ -14,7 +14,7 @@ __global__ void pair_kernel_check(const MonomerKinematics* a, const MonomerKinem
         const double gap = out[i].distance_cm - (a[i].radius_cm + b[i].radius_cm);
         potential[i] =
             vdw_potential_erg(a[i].radius_cm, b[i].radius_cm, gap, c.hamaker_erg, c.h_min_cm) +
-            spring_energy_erg(c.k_in_dyn_cm, gap < 0.0 ? -gap : 0.0);
+            stored_spring_energy_erg(out[i].elastic_dyn, gap < 0.0 ? -gap : 0.0);
     }
 }
 

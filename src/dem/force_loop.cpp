@@ -154,6 +154,7 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
     const double* y = state.y.data();
     const double* z = state.z.data();
     const double* r = state.radius_cm.data();
+    const double* m = state.mass_g.data();
     const double* vx = state.vx.data();
     const double* vy = state.vy.data();
     const double* vz = state.vz.data();
@@ -172,13 +173,14 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
     double* odist = out[Column::distance].data();
     double* ocontact = out[Column::contact].data();
     double* oloading = out[Column::loading].data();
+    double* oelastic = out[Column::elastic].data();
     // The output columns are distinct arrays, none of them state.
 #pragma GCC ivdep
     for (std::size_t k = 0; k < count; ++k) {
         const std::uint32_t i = ia[k];
         const std::uint32_t j = ib[k];
-        const MonomerKinematics a{{}, {vx[i], vy[i], vz[i]}, {wx[i], wy[i], wz[i]}, r[i]};
-        const MonomerKinematics b{{}, {vx[j], vy[j], vz[j]}, {wx[j], wy[j], wz[j]}, r[j]};
+        const MonomerKinematics a{{}, {vx[i], vy[i], vz[i]}, {wx[i], wy[i], wz[i]}, r[i], m[i]};
+        const MonomerKinematics b{{}, {vx[j], vy[j], vz[j]}, {wx[j], wy[j], wz[j]}, r[j], m[j]};
         const Vec3 separation{x[j] - x[i], y[j] - y[i], z[j] - z[i]};
         const PairForces f =
             near_pair_forces<Terms>(a, b, separation, norm_squared(separation), previous[k], c);
@@ -194,6 +196,7 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
         odist[k] = f.distance_cm;
         ocontact[k] = f.in_contact ? 1.0 : 0.0;
         oloading[k] = f.loading ? 1.0 : 0.0;
+        oelastic[k] = f.elastic_dyn;
     }
 }
 
@@ -481,6 +484,11 @@ void ForceLoop::add_chunk_sums(double* __restrict out, AlignedVector ChunkWork::
 void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
                         const ContactList& previous, ContactList& next, HistoryStart start) {
     const std::size_t n = state.size();
+    if (c.hysteresis == Hysteresis::clamped &&
+        !(c.time_step_s > 0.0 && std::isfinite(c.time_step_s))) {
+        throw InputError("time_step_s of the clamped hysteresis", format_exact(c.time_step_s),
+                         "(0, inf)");
+    }
     plan(n);
     for (std::size_t i = 0; i < n; ++i) {
         const double ri = state.radius_cm[i];
@@ -547,7 +555,8 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
                 state.tx[b] += out(Column::torque_bx)[t];
                 state.ty[b] += out(Column::torque_by)[t];
                 state.tz[b] += out(Column::torque_bz)[t];
-                next.push_back({a, b, out(Column::distance)[t], out(Column::loading)[t] != 0.0});
+                next.push_back({a, b, out(Column::distance)[t], out(Column::loading)[t] != 0.0,
+                                out(Column::elastic)[t]});
             }
         }
     }

@@ -41,12 +41,14 @@ void System::update_kick_factors() {
 
 void System::set_coefficients(const PairCoefficients& coefficients) {
     coefficients_ = coefficients;
+    coefficients_.time_step_s = dt_s_;
     prepared_ = false;
 }
 
 void System::set_time_step(double dt_s) {
     require_positive("dt_s", dt_s);
     dt_s_ = dt_s;
+    coefficients_.time_step_s = dt_s; // the clamped hysteresis uses the step actually taken
     update_kick_factors();
 }
 
@@ -117,13 +119,13 @@ EnergyBreakdown System::energy() const {
                                   : u - vdw_potential_erg(ri, rj, cut, pc.hamaker_erg, pc.h_min_cm);
                 }
                 e.vdw_erg += u;
+                e.vdw_magnitude_erg += std::abs(u);
             }
         }
     }
     for (const Contact& c : contacts_) {
         const double overlap = p.radius_cm[c.a] + p.radius_cm[c.b] - c.distance_cm;
-        const double k = c.loading ? coefficients_.k_in_dyn_cm : coefficients_.k_out_dyn_cm;
-        e.spring_erg += spring_energy_erg(k, overlap);
+        e.spring_erg += stored_spring_energy_erg(c.elastic_dyn, overlap);
         e.spring_unloading_erg += spring_energy_erg(coefficients_.k_out_dyn_cm, overlap);
     }
     return e;

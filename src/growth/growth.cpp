@@ -2,6 +2,7 @@
 #include "dustgrow/growth/growth.hpp"
 
 #include "dustgrow/growth/approach.hpp"
+#include "dustgrow/growth/failure_watch.hpp"
 #include "dustgrow/growth/settling.hpp"
 
 #include "dustgrow/core/error.hpp"
@@ -124,85 +125,13 @@ struct CollisionRun {
     RunEnd end = RunEnd::settled;
     std::string failure;
     double dt_s = 0.0;
-    std::uint64_t steps = 0;
+    std::uint64_t steps = 0; ///< steps taken, whatever the end
     std::uint64_t first_contact_step = 0;
     double energy_change_erg = 0.0;
+    double energy_rise_erg = 0.0;
+    double energy_window_rise_erg = 0.0;
     ParticleState particles;
     ContactList contacts;
-};
-
-/// What every integration of this model checks as it runs (physics.md §6.3,
-/// with the "energy jump"): a NaN; an overlap above 0.5 r_min; or
-/// E_low = KE + U_vdW + Σ k_out δ²/4 rising by more than 1e-3 of the smallest
-/// pair's |U(h_min)| within one check window (energy_window steps).
-///
-/// Why a window and not "since the start of the collision": E_low cannot rise
-/// in the continuous model, but the discrete one lets it creep up slowly and
-/// linearly wherever kinetic friction meets the step-to-step k_in/k_out
-/// chatter of contacts at rest with unequal radii (measured: ~5e-22 erg per
-/// step on a 9-monomer lognormal aggregate, proportional to dt per unit time).
-/// Over the paper's 5e-4 s windows that creep exceeds the tolerance although
-/// nothing is unstable; a real instability grows exponentially and crosses the
-/// tolerance within a window. The creep of each run is recorded instead
-/// (CollisionRecord::energy_change_erg).
-class FailureWatch {
-public:
-    /// `energy_start_erg`: E_low at the start of the run (computed when not given).
-    FailureWatch(const System& system, const PhysicsParameters& physics,
-                 std::optional<double> energy_start_erg = std::nullopt)
-        : r_min_(system.particles().radius_range().first)
-        , energy_start_(energy_start_erg ? *energy_start_erg : system.energy().lower_bound())
-        , energy_tolerance_(1e-3 * contact_binding_energy_erg(physics, r_min_))
-        , energy_last_(system.energy().lower_bound()) {}
-
-    static constexpr std::uint64_t energy_window = 1024;
-
-    /// Empty while all is well, else what went wrong.
-    std::string check(const System& system) {
-        const ParticleState& p = system.particles();
-        for (const Contact& c : system.contacts()) {
-            const double overlap = p.radius_cm[c.a] + p.radius_cm[c.b] - c.distance_cm;
-            if (!(overlap <= 0.5 * r_min_)) {
-                return "overlap " + format_exact(overlap) + " cm of monomers " +
-                       std::to_string(c.a) + " and " + std::to_string(c.b) +
-                       " exceeds 0.5 r_min = " + format_exact(0.5 * r_min_) + " cm";
-            }
-        }
-        if (system.steps() % finite_every == 0 && !system.all_finite()) {
-            return "a position, velocity or spin is not finite";
-        }
-        if (system.steps() % energy_window == 0) {
-            return check_energy(system);
-        }
-        return {};
-    }
-
-    /// The energy part of check(), also used at the end of a run.
-    std::string check_energy(const System& system) {
-        const double energy = system.energy().lower_bound();
-        if (!std::isfinite(energy)) {
-            return "the energy is not finite";
-        }
-        const double rise = energy - energy_last_;
-        energy_last_ = energy;
-        if (energy_tolerance_ > 0.0 && rise > energy_tolerance_) {
-            return "energy jumped by " + format_exact(rise) + " erg within " +
-                   std::to_string(energy_window) + " steps (E_low can only fall; tolerance " +
-                   format_exact(energy_tolerance_) + " erg)";
-        }
-        return {};
-    }
-
-    double energy_start() const { return energy_start_; }
-    /// E_low at the last check minus at the start.
-    double energy_change() const { return energy_last_ - energy_start_; }
-
-private:
-    static constexpr std::uint64_t finite_every = 64;
-    double r_min_;
-    double energy_start_;
-    double energy_tolerance_;
-    double energy_last_;
 };
 
 /// Integrates one placed collision: the approach (not counted), then
@@ -234,6 +163,7 @@ CollisionRun run_collision(ParticleState particles, const ContactList& history,
         if (std::string failure = watch.check(system); !failure.empty()) {
             run.end = RunEnd::failed;
             run.failure = "step " + std::to_string(step) + ": " + failure;
+            run.steps = step;
             return run;
         }
         const bool settled_early =
@@ -268,6 +198,7 @@ CollisionRun run_collision(ParticleState particles, const ContactList& history,
             return run;
         }
     }
+    run.steps = system.steps();
     if (std::string failure = watch.check_energy(system); !failure.empty()) {
         run.end = RunEnd::failed;
         run.failure = "end: " + failure;
@@ -278,8 +209,9 @@ CollisionRun run_collision(ParticleState particles, const ContactList& history,
         run.failure = "end: a position, velocity or spin is not finite";
         return run;
     }
-    run.steps = system.steps();
     run.energy_change_erg = watch.energy_change();
+    run.energy_rise_erg = watch.energy().largest_rise_erg;
+    run.energy_window_rise_erg = watch.energy().largest_window_rise_erg;
     run.particles = system.particles();
     run.contacts = system.contacts();
     return run;
@@ -356,6 +288,7 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                 if (run.end != RunEnd::failed) {
                     break;
                 }
+                record.retried_steps += run.steps;
                 if (record.dt_retries == 3) {
                     throw NumericalError("numerical failure in collision " + std::to_string(index) +
                                          " (projectile radius " + format_exact(radius) +
@@ -368,7 +301,7 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                 ++record.dt_retries;
                 dt_divisor *= 2.0;
                 if (control.on_retry) {
-                    control.on_retry(index, record.dt_retries, run.failure);
+                    control.on_retry(index, record.dt_retries, run.steps, run.failure);
                 }
             }
             if (run.end == RunEnd::stopped) {
@@ -376,18 +309,22 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
             }
             if (run.end == RunEnd::missed) {
                 ++record.misses;
+                record.discarded_steps += run.steps;
                 continue;
             }
             break;
         }
         if (!is_connected(run.particles)) {
             ++record.ejections;
+            record.discarded_steps += run.steps;
             continue; // redo with new draws
         }
         zero_centre_of_mass_velocity(run.particles);
         record.steps = run.steps;
         record.time_to_first_contact_s = static_cast<double>(run.first_contact_step) * run.dt_s;
         record.energy_change_erg = run.energy_change_erg;
+        record.energy_rise_erg = run.energy_rise_erg;
+        record.energy_window_rise_erg = run.energy_window_rise_erg;
         state.particles = std::move(run.particles);
         state.contacts = std::move(run.contacts);
         break;
@@ -469,14 +406,15 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
             system.restore(state.particles, state.contacts, state.relax_steps_done);
         }
         FailureWatch watch(system, physics,
-                           starting ? std::nullopt : std::optional(state.relax_energy_start_erg));
-        state.relax_energy_start_erg = watch.energy_start();
+                           starting ? std::nullopt : std::optional(state.relax_energy));
+        state.relax_energy = watch.energy();
         auto last_checkpoint = Clock::now();
         auto last_progress = Clock::now();
         const auto save = [&] {
             state.particles = system.particles();
             state.contacts = system.contacts();
             state.relax_steps_done = system.steps();
+            state.relax_energy = watch.energy();
         };
         const auto [r_min, r_max] = state.particles.radius_range();
         const double energy_limit =
@@ -545,8 +483,9 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
                                  " after 3 halvings of dt: " + failure);
         }
         ++state.relax_dt_retries;
+        state.relax_retried_steps += system.steps();
         if (control.on_retry) {
-            control.on_retry(0, state.relax_dt_retries, failure);
+            control.on_retry(0, state.relax_dt_retries, system.steps(), failure);
         }
         state.relax_stable_since_step = 0;
         state.relax_graph_signature = 0;
@@ -560,6 +499,7 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
 
 GrowthState start_growth(const GrowthParameters& parameters) {
     validate(parameters);
+    require_current_model(parameters.physics);
     GrowthState state;
     state.parameters = parameters;
     const PhysicsParameters& physics = parameters.physics;
@@ -582,6 +522,7 @@ GrowthStatus continue_growth(GrowthState& state, const GrowthControl& control) {
     if (control.checkpoint_every == 0) {
         throw InputError("checkpoint_every", "0", "[1, inf)");
     }
+    require_current_model(state.parameters.physics);
     while (state.phase == GrowthPhase::growing && state.collisions_remaining() > 0) {
         if (control.stop_after_collisions &&
             state.collisions.size() >= *control.stop_after_collisions) {

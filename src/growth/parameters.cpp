@@ -3,6 +3,7 @@
 
 #include "dustgrow/core/error.hpp"
 #include "dustgrow/core/hash.hpp"
+#include "dustgrow/core/text.hpp"
 
 #include <cmath>
 
@@ -51,7 +52,10 @@ void validate(const GrowthParameters& p) {
     }
 }
 
-std::string canonical_text(const GrowthParameters& p) {
+namespace {
+
+/// canonical_text() with or without the model lines (revision, hysteresis).
+std::string parameter_text(const GrowthParameters& p, bool with_model) {
     std::string out;
     const auto line = [&out](std::string_view name, const std::string& value) {
         out.append(name).append(" = ").append(value).append("\n");
@@ -86,7 +90,20 @@ std::string canonical_text(const GrowthParameters& p) {
     if (f.approach_tolerance != 0.0) {
         line("approach_tolerance", format_exact(f.approach_tolerance));
     }
+    // The model lines, last: revision 1 (files of the first wave) has none, so
+    // those files keep their identity and the draws of every revision are
+    // keyed alike.
+    if (with_model && f.model_revision >= 2) {
+        line("model_revision", std::to_string(f.model_revision));
+        line("hysteresis", std::string(to_string(f.hysteresis)));
+    }
     return out;
+}
+
+} // namespace
+
+std::string canonical_text(const GrowthParameters& p) {
+    return parameter_text(p, true);
 }
 
 std::uint64_t task_identity(const GrowthParameters& p) {
@@ -96,7 +113,36 @@ std::uint64_t task_identity(const GrowthParameters& p) {
 std::uint64_t draw_identity(const GrowthParameters& p) {
     GrowthParameters model = p;
     model.physics = without_knobs(p.physics);
-    return task_identity(model);
+    return stable_hash64(parameter_text(model, false));
+}
+
+std::uint32_t model_revision_of(const std::string& text) {
+    const std::string key = "\nmodel_revision = ";
+    const std::size_t at = ("\n" + text).find(key);
+    if (at == std::string::npos) {
+        return 1;
+    }
+    const std::size_t digits = at + key.size() - 1; // in `text`
+    std::uint32_t revision = 0;
+    for (std::size_t k = digits; k < text.size() && text[k] >= '0' && text[k] <= '9'; ++k) {
+        revision = revision * 10 + static_cast<std::uint32_t>(text[k] - '0');
+    }
+    return revision;
+}
+
+std::string parameter_difference(const std::string& stored, const std::string& requested) {
+    std::string difference = first_difference(stored, requested);
+    if (difference.empty()) {
+        return difference;
+    }
+    const std::uint32_t old_revision = model_revision_of(stored);
+    const std::uint32_t new_revision = model_revision_of(requested);
+    if (old_revision != new_revision) {
+        difference += "; it was made by " + std::string(describe_model_revision(old_revision)) +
+                      ", this run asks for " + std::string(describe_model_revision(new_revision)) +
+                      ", whose results differ";
+    }
+    return difference;
 }
 
 } // namespace dustgrow

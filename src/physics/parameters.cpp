@@ -55,6 +55,50 @@ void validate(const PhysicsParameters& p) {
         throw InputError("approach_tolerance", format_exact(p.approach_tolerance),
                          "[0, 1) (0 = off)");
     }
+    if (p.hysteresis != Hysteresis::clamped && p.hysteresis != Hysteresis::literal) {
+        throw InputError("hysteresis", std::to_string(static_cast<int>(p.hysteresis)),
+                         "clamped, literal");
+    }
+    if (p.model_revision < 1 || p.model_revision > current_model_revision) {
+        throw InputError("model_revision", std::to_string(p.model_revision),
+                         "[1, " + std::to_string(current_model_revision) + "]");
+    }
+}
+
+void require_current_model(const PhysicsParameters& p) {
+    if (p.model_revision != current_model_revision) {
+        throw InputError("model_revision", std::to_string(p.model_revision),
+                         std::to_string(current_model_revision) + " (this dustgrow integrates " +
+                             std::string(describe_model_revision(current_model_revision)) +
+                             " only)");
+    }
+}
+
+std::string_view to_string(Hysteresis hysteresis) {
+    return hysteresis == Hysteresis::literal ? "literal" : "clamped";
+}
+
+Hysteresis parse_hysteresis(std::string_view text) {
+    if (text == "clamped") {
+        return Hysteresis::clamped;
+    }
+    if (text == "literal") {
+        return Hysteresis::literal;
+    }
+    throw InputError("hysteresis", std::string(text), "clamped, literal");
+}
+
+std::string_view describe_model_revision(std::uint32_t revision) {
+    switch (revision) {
+    case 1:
+        return "model revision 1 (before the numerics fix: the literal loading switch, the "
+               "reference code's rolling torques, the window-by-window energy rule)";
+    case 2:
+        return "model revision 2 (physics.md §3.2 clamped hysteresis, §3.4-3.5 the rolling "
+               "couple, §6.3 the accumulated energy rule)";
+    default:
+        return "an unknown model revision (written by a newer dustgrow?)";
+    }
 }
 
 namespace {

@@ -40,6 +40,8 @@ PairCoefficients pair_coefficients(const PhysicsParameters& p, const StiffnessAn
     c.k_in_dyn_cm = springs.k_in_dyn_cm;
     c.k_out_dyn_cm = springs.k_out_dyn_cm;
     c.vdw_cutoff_radii = p.vdw_cutoff_radii;
+    c.hysteresis = p.hysteresis;
+    c.time_step_s = springs.dt_s; // a System sets its own (halved) step
     return c;
 }
 

@@ -5,6 +5,8 @@
 #include "dustgrow/core/error.hpp"
 #include "dustgrow/growth/growth.hpp"
 #include "dustgrow/growth/sampling.hpp"
+#include "dustgrow/growth/settling.hpp"
+#include "dustgrow/physics/stiffness.hpp"
 
 #include "run_command.hpp"
 
@@ -13,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <numeric>
@@ -36,7 +39,10 @@ GrowthParameters quick(GrowthMethod method, RadiusDistribution distribution, dou
     p.n_monomers = n;
     p.seed = seed;
     p.physics.settle_time_s = temperature > 100 ? 5e-6 : 2e-5;
-    p.physics.relax_time_s = 2e-5;
+    // A sticking aggregate restructures when relaxed (its monomers start at
+    // tangency, at rest); after 2e-5 s a monomer can still be on its way back
+    // into contact, so it gets the time to settle.
+    p.physics.relax_time_s = method == GrowthMethod::sticking ? 6e-5 : 2e-5;
     return p;
 }
 
@@ -308,11 +314,14 @@ TEST(Growth, NumericalFailuresAreRetriedThenNamed) {
     p.physics.dt_factor = 2.0; // unstable contacts: needs one halving
     // Every retry is reported as it happens, with the halvings so far and why.
     std::map<std::uint32_t, std::vector<std::uint32_t>> reported;
+    std::map<std::uint32_t, std::uint64_t> failed_steps;
     GrowthControl control;
-    control.on_retry = [&](std::uint32_t index, std::uint32_t halvings,
+    control.on_retry = [&](std::uint32_t index, std::uint32_t halvings, std::uint64_t steps,
                            const std::string& failure) {
         reported[index].push_back(halvings);
+        failed_steps[index] += steps;
         EXPECT_FALSE(failure.empty());
+        EXPECT_GT(steps, 0u);
     };
     const GrowthState recovered = grow(p, control);
     for (const CollisionRecord& r : recovered.collisions) {
@@ -321,8 +330,13 @@ TEST(Growth, NumericalFailuresAreRetriedThenNamed) {
         std::vector<std::uint32_t> expected(r.dt_retries);
         std::iota(expected.begin(), expected.end(), 1u);
         EXPECT_EQ(reported[r.index], expected) << "collision " << r.index;
+        // Every step is counted: the failed runs' steps as retried, the steps
+        // of missed placements and ejected attempts as discarded.
+        EXPECT_EQ(r.retried_steps, failed_steps[r.index]) << "collision " << r.index;
+        EXPECT_EQ(r.discarded_steps > 0, r.misses + r.ejections > 0) << "collision " << r.index;
     }
     EXPECT_EQ(reported[0].size(), std::size_t{recovered.relax_dt_retries});
+    EXPECT_EQ(recovered.relax_retried_steps, failed_steps[0]);
     EXPECT_TRUE(is_connected(recovered.particles));
 
     p.physics.dt_factor = 16.0; // still unstable after three halvings
@@ -345,8 +359,8 @@ TEST(Growth, NumericalFailuresAreRetriedThenNamed) {
     EXPECT_EQ(r.status, 1) << r.err;
     EXPECT_NE(r.err.find("numerical failure in collision 1"), std::string::npos) << r.err;
     // ... after a warning for each halving, naming what failed.
-    for (const char* part : {"collision 1: numerical failure (", "redoing it with dt / 2",
-                             "redoing it with dt / 4", "redoing it with dt / 8"}) {
+    for (const char* part : {"collision 1: numerical failure (", "steps redone with dt / 2",
+                             "steps redone with dt / 4", "steps redone with dt / 8"}) {
         EXPECT_NE(r.err.find(part), std::string::npos) << part << "\n" << r.err;
     }
     const GrowthState saved = read_growth_file(dir + "/f.h5");
@@ -418,6 +432,163 @@ TEST_P(GrowthProfiles, ResumeAfterSigkillAndSigtermIsBitIdentical) {
     const auto resumed = testing::run_dustgrow("grow --resume " + options + out);
     ASSERT_EQ(resumed.status, 0) << resumed.err;
     expect_identical(read_growth_file(out), expected);
+}
+
+// A relaxation spans ~1e8 steps (~1e5 energy windows). On a lognormal
+// aggregate the first wave's model let E_low creep up linearly (~5e-22 erg
+// per step, ~4e-14 erg over a relaxation: far above ε) where friction met the
+// step-to-step chatter of the literal switch. With the clamped switch and the
+// rolling couple the fitted trend of E_low, extrapolated over the whole
+// relaxation, stays below ε; the literal switch on the same aggregate still
+// creeps past it (so the fit can see a creep).
+TEST(ModelRevision, NoEnergyCreepOverALognormalRelaxation) {
+    GrowthParameters p;
+    p.distribution = RadiusDistribution::lognormal;
+    p.n_monomers = 12;
+    p.seed = 2;
+    p.physics.settle_time_s = 5e-5;
+    GrowthState state = start_growth(p);
+    GrowthControl control;
+    control.stop_after_collisions = 9;
+    ASSERT_EQ(continue_growth(state, control), GrowthStatus::stopped);
+    ParticleState start = state.particles;
+    for (std::size_t i = 0; i < start.size(); ++i) {
+        start.set_velocity(i, {});
+        start.set_spin(i, {});
+    }
+    const auto [r_min, r_max] = start.radius_range();
+    const double tolerance = 1e-3 * contact_binding_energy_erg(p.physics, r_min);
+    double extrapolated[2] = {};
+    for (const Hysteresis hysteresis : {Hysteresis::clamped, Hysteresis::literal}) {
+        PhysicsParameters physics = p.physics;
+        physics.hysteresis = hysteresis;
+        const StiffnessAndStep springs = stiffness_and_step(physics, r_min, r_max, 1.0);
+        System system(start, pair_coefficients(physics, springs), springs.dt_s, {}, state.contacts);
+        system.prepare();
+        // E_low at every check of 400 windows; the trend is fitted over the
+        // second half, after the transient of the start from rest.
+        constexpr int windows = 400;
+        std::vector<double> energy;
+        for (int w = 0; w < windows; ++w) {
+            for (std::uint64_t k = 0; k < FailureWatch::energy_window; ++k) {
+                system.step();
+            }
+            energy.push_back(system.energy().lower_bound());
+        }
+        double sx = 0, sy = 0, sxx = 0, sxy = 0;
+        const double n = windows / 2;
+        for (int w = windows / 2; w < windows; ++w) {
+            const double x = static_cast<double>(w) * FailureWatch::energy_window;
+            const double y = energy[w] - energy[windows / 2];
+            sx += x;
+            sy += y;
+            sxx += x * x;
+            sxy += x * y;
+        }
+        const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+        const double relaxation_steps = std::ceil(p.physics.relax_time_s / springs.dt_s);
+        extrapolated[hysteresis == Hysteresis::literal] = slope * relaxation_steps;
+        std::printf("%s: E_low trend %.3e erg/step, x %.3g relaxation steps = %.3e erg "
+                    "(tolerance %.3e erg)\n",
+                    std::string(to_string(hysteresis)).c_str(), slope, relaxation_steps,
+                    slope * relaxation_steps, tolerance);
+    }
+    EXPECT_LT(extrapolated[0], tolerance);
+    EXPECT_GT(extrapolated[1], tolerance);
+}
+
+/// The files of model revision 1 (tests/data/first-wave, written by the first
+/// wave's code) and a fresh directory holding copies of them.
+std::string first_wave_copy(const std::string& name) {
+    const std::string dir = testing::fresh_directory(name);
+    const std::string command = "cp " DUSTGROW_SOURCE_DIR "/tests/data/first-wave/* '" + dir + "'";
+    EXPECT_EQ(std::system(command.c_str()), 0);
+    return dir;
+}
+
+// Files of the first wave read back as model revision 1 (their task identity
+// holds, so their canonical text is unchanged); they never resume with this
+// code, which names the revisions; and the same parameters draw the same
+// projectiles as they did (the draw identity leaves the model lines out), so
+// old and new results can be compared collision by collision.
+TEST(ModelRevision, FirstWaveFilesAreReadComparedAndNeverResumed) {
+    const std::string dir = first_wave_copy("first_wave_growth");
+    const std::string file = dir + "/first-wave-growing.h5";
+    const GrowthState old = read_growth_file(file);
+    EXPECT_EQ(old.parameters.physics.model_revision, 1u);
+    EXPECT_EQ(old.parameters.physics.hysteresis, Hysteresis::literal);
+    EXPECT_EQ(canonical_text(old.parameters).find("model_revision"), std::string::npos);
+    ASSERT_EQ(old.collisions.size(), 1u);
+
+    GrowthParameters p;
+    p.distribution = RadiusDistribution::lognormal;
+    p.n_monomers = 4;
+    p.seed = 1;
+    p.temperature_K = 3.0;
+    p.physics.settle_time_s = 2e-5;
+    p.physics.relax_time_s = 1e-5;
+    EXPECT_NE(task_identity(p), task_identity(old.parameters));
+    EXPECT_EQ(draw_identity(p), task_identity(old.parameters));
+    const std::string difference =
+        parameter_difference(canonical_text(old.parameters), canonical_text(p));
+    EXPECT_NE(difference.find("model_revision = 2"), std::string::npos) << difference;
+    EXPECT_NE(difference.find("model revision 1"), std::string::npos) << difference;
+
+    GrowthState now = start_growth(p);
+    GrowthControl control;
+    control.stop_after_collisions = 1;
+    ASSERT_EQ(continue_growth(now, control), GrowthStatus::stopped);
+    const CollisionRecord& a = old.collisions[0];
+    const CollisionRecord& b = now.collisions[0];
+    EXPECT_EQ(a.projectile_radius_cm, b.projectile_radius_cm);
+    EXPECT_EQ(a.speed_cm_s, b.speed_cm_s);
+    EXPECT_EQ(a.offset_1_cm, b.offset_1_cm);
+    EXPECT_EQ(a.offset_2_cm, b.offset_2_cm);
+    EXPECT_EQ(a.attempts, b.attempts);
+    // The physics changed: the trajectories differ.
+    EXPECT_NE(old.particles.x, now.particles.x);
+
+    // The library never continues it either.
+    GrowthState copy = old;
+    EXPECT_THROW(continue_growth(copy, {}), InputError);
+
+    const std::string before = testing::read_file(file);
+    const auto r = testing::run_dustgrow(
+        "grow --resume --n-monomers 4 --distribution lognormal --seed 1 --temperature-K 3 "
+        "--settle-time-s 2e-5 --relax-time-s 1e-5 --out " +
+        file);
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_NE(r.err.find("model revision 1"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("model_revision"), std::string::npos) << r.err;
+    EXPECT_EQ(testing::read_file(file), before);
+    // Reading for measurement still works.
+    const auto m = testing::run_dustgrow("measure --allow-checkpoints --metrics anc " + file);
+    EXPECT_EQ(m.status, 0) << m.err;
+}
+
+// A campaign archive and ledger of the first wave are refused, untouched,
+// with the revisions named.
+TEST(ModelRevision, FirstWaveCampaignIsNotExtended) {
+    const std::string dir = first_wave_copy("first_wave_campaign");
+    const std::string archive = testing::read_file(dir + "/first-wave.h5");
+    const std::string ledger = testing::read_file(dir + "/first-wave.h5.ledger");
+    const auto r = testing::run_dustgrow("campaign run " + dir + "/first-wave.toml --archive " +
+                                         dir + "/first-wave.h5");
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_NE(r.err.find("model revision 1"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("model_revision = 2"), std::string::npos) << r.err;
+    EXPECT_EQ(testing::read_file(dir + "/first-wave.h5"), archive);
+    EXPECT_EQ(testing::read_file(dir + "/first-wave.h5.ledger"), ledger);
+    // Its summary and status (from the first wave's ledger format) are still read.
+    const auto summary = testing::run_dustgrow("campaign summary " + dir + "/first-wave.h5");
+    EXPECT_EQ(summary.status, 0) << summary.err;
+    const auto status = testing::run_dustgrow("campaign status " + dir + "/first-wave.h5");
+    EXPECT_EQ(status.status, 0) << status.err;
+    EXPECT_NE(status.out.find("tasks: 1 done, 0 failed, 0 running, 0 pending, of 1"),
+              std::string::npos)
+        << status.out;
+    EXPECT_NE(summary.out.find("collision  constant     3        1000     1"), std::string::npos)
+        << summary.out;
 }
 
 } // namespace

@@ -27,6 +27,7 @@ struct ReferenceMonomer {
     Vec3 force_dyn;
     Vec3 torque_dyn_cm;
     double radius_cm = 0.0;
+    double mass_g = 0.0;
     /// Σ over pairs of |force| and |torque| on this monomer: the scale of
     /// the round-off a sum of them can carry.
     double force_magnitude_sum = 0.0;
@@ -40,6 +41,7 @@ inline std::vector<ReferenceMonomer> to_reference(const ParticleState& s) {
         out[i].velocity_cm_s = s.velocity(i);
         out[i].spin_rad_s = s.spin(i);
         out[i].radius_cm = s.radius_cm[i];
+        out[i].mass_g = s.mass_g[i];
     }
     return out;
 }
@@ -86,8 +88,21 @@ private:
         Vec3 torque_b;
         if (h < 0.0) {
             const double overlap = -h;
-            const double k = distance < history ? c.k_in_dyn_cm : c.k_out_dyn_cm;
-            const double elastic = 0.5 * k * overlap;
+            double elastic = 0.0;
+            if (c.hysteresis == Hysteresis::literal) {
+                const double k = distance < history ? c.k_in_dyn_cm : c.k_out_dyn_cm;
+                elastic = 0.5 * k * overlap;
+            } else {
+                // §3.2 as written: k_out δ/2 + [u > 0] min((k_in − k_out) δ/2, μ_ab u/Δt).
+                const double dt = c.time_step_s;
+                const double u = (history - distance) / dt;
+                const double reduced_mass = a.mass_g * b.mass_g / (a.mass_g + b.mass_g);
+                const double surplus =
+                    u > 0.0 ? std::min(0.5 * (c.k_in_dyn_cm - c.k_out_dyn_cm) * overlap,
+                                       reduced_mass * u / dt)
+                            : 0.0;
+                elastic = 0.5 * c.k_out_dyn_cm * overlap + surplus;
+            }
             force -= elastic * n;
             const Vec3 sa = d * (ra / (ra + rb));
             const Vec3 sb = d * (-rb / (ra + rb));
@@ -98,13 +113,16 @@ private:
             const Vec3 slide = v_t_norm > friction_speed_floor_cm_s
                                    ? (c.mu_slide * elastic / v_t_norm) * v_t
                                    : Vec3{};
-            const Vec3 w = cross(a.spin_rad_s - b.spin_rad_s, sa);
+            // §3.4–3.5: the rolling couple with lever ℓ = 2 d r_a r_b/(r_a + r_b)².
+            const double lever = 2.0 * distance * ra * rb / ((ra + rb) * (ra + rb));
+            const Vec3 w = cross(a.spin_rad_s - b.spin_rad_s, n);
             const double w_norm = std::sqrt(dot(w, w));
-            const Vec3 roll =
-                w_norm > friction_speed_floor_cm_s ? (-c.mu_roll * elastic / w_norm) * w : Vec3{};
+            const Vec3 roll = lever * w_norm > friction_speed_floor_cm_s
+                                  ? (-c.mu_roll * elastic / w_norm) * w
+                                  : Vec3{};
             force += slide;
-            torque_a = cross(sa, slide + roll);
-            torque_b = cross(sb, roll - slide);
+            torque_a = cross(sa, slide) + lever * cross(n, roll);
+            torque_b = -1.0 * cross(sb, slide) - lever * cross(n, roll);
             history = distance;
         } else {
             history = std::numeric_limits<double>::infinity();

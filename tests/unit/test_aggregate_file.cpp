@@ -28,12 +28,20 @@ GrowthState small_state() {
     GrowthControl control;
     control.record_trajectory = true;
     EXPECT_EQ(continue_growth(state, control), GrowthStatus::complete);
-    state.contacts.push_back({0, 3, 1.9e-5, true});
-    state.contacts.push_back({2, 5, 2.1e-5, false});
+    state.contacts.push_back({0, 3, 1.9e-5, true, 3.5e-8});
+    state.contacts.push_back({2, 5, 2.1e-5, false, 1.25e-8});
     state.particles.fx[1] = 1.5e-7;
     state.particles.tz[4] = -2.5e-13;
     state.relax_steps_done = 12345;
     state.relax_wall_s = 1.25;
+    state.relax_retried_steps = 777;
+    state.relax_energy = {-1.0e-11, -1.5e-11, -1.4e-11, 2.5e-17, 1.5e-17};
+    for (CollisionRecord& r : state.collisions) {
+        r.retried_steps = 1000 + r.index;
+        r.discarded_steps = 2000 + r.index;
+        r.energy_rise_erg = 1e-18 * r.index;
+        r.energy_window_rise_erg = 0.5e-18 * r.index;
+    }
     return state;
 }
 
@@ -60,12 +68,27 @@ TEST(AggregateFile, RoundTripIsExact) {
     EXPECT_EQ(back.contacts[1].b, 5u);
     EXPECT_EQ(back.contacts[0].loading, true);
     EXPECT_EQ(back.contacts[1].distance_cm, 2.1e-5);
+    EXPECT_EQ(back.contacts[0].elastic_dyn, 3.5e-8);
+    EXPECT_EQ(back.contacts[1].elastic_dyn, 1.25e-8);
+    EXPECT_EQ(back.parameters.physics.model_revision, current_model_revision);
+    EXPECT_EQ(back.parameters.physics.hysteresis, Hysteresis::clamped);
+    EXPECT_EQ(back.relax_retried_steps, 777u);
+    EXPECT_EQ(back.relax_energy.start_erg, -1.0e-11);
+    EXPECT_EQ(back.relax_energy.minimum_erg, -1.5e-11);
+    EXPECT_EQ(back.relax_energy.last_erg, -1.4e-11);
+    EXPECT_EQ(back.relax_energy.largest_rise_erg, 2.5e-17);
+    EXPECT_EQ(back.relax_energy.largest_window_rise_erg, 1.5e-17);
     ASSERT_EQ(back.collisions.size(), state.collisions.size());
     for (std::size_t k = 0; k < state.collisions.size(); ++k) {
         EXPECT_EQ(back.collisions[k].projectile_radius_cm,
                   state.collisions[k].projectile_radius_cm);
         EXPECT_EQ(back.collisions[k].offset_2_cm, state.collisions[k].offset_2_cm);
         EXPECT_EQ(back.collisions[k].misses, state.collisions[k].misses);
+        EXPECT_EQ(back.collisions[k].retried_steps, state.collisions[k].retried_steps);
+        EXPECT_EQ(back.collisions[k].discarded_steps, state.collisions[k].discarded_steps);
+        EXPECT_EQ(back.collisions[k].energy_rise_erg, state.collisions[k].energy_rise_erg);
+        EXPECT_EQ(back.collisions[k].energy_window_rise_erg,
+                  state.collisions[k].energy_window_rise_erg);
         EXPECT_EQ(back.collisions[k].index, k + 1);
     }
     EXPECT_EQ(back.relax_steps_done, 12345u);

@@ -28,6 +28,7 @@ TEST(CollideCli, JsonHasExactlyTheDocumentedKeys) {
     }
     const std::vector<std::string> expected = {"profile",
                                                "dt_factor",
+                                               "hysteresis",
                                                "dt_s",
                                                "steps",
                                                "k_in_dyn_cm",

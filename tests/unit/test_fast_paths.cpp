@@ -209,7 +209,7 @@ TEST(VdwCutoff, NeighbourListRebuildsNeverMissAContact) {
             ParticleState fresh = p;
             ForceLoop loop(small_chunks(1));
             ContactList next;
-            loop.compute(fresh, c, history, next, HistoryStart::newly_touching);
+            loop.compute(fresh, system.coefficients(), history, next, HistoryStart::newly_touching);
             EXPECT_TRUE(same_forces(fresh, p)) << "step " << step;
             EXPECT_TRUE(same_contacts(next, system.contacts()));
         }
@@ -368,7 +368,10 @@ TEST(Profiles, KnobsChangeTheIdentityButNotTheDraws) {
     apply_profile(fast.physics, Profile::fast);
     EXPECT_NE(task_identity(paper), task_identity(fast));
     EXPECT_EQ(draw_identity(paper), draw_identity(fast));
-    EXPECT_EQ(draw_identity(paper), task_identity(paper));
+    // The model lines (revision, hysteresis) are not part of the draws.
+    GrowthParameters first_wave = paper;
+    first_wave.physics.model_revision = 1;
+    EXPECT_EQ(draw_identity(paper), task_identity(first_wave));
     EXPECT_EQ(canonical_text(paper).find("vdw_cutoff_radii"), std::string::npos);
     EXPECT_NE(canonical_text(fast).find("vdw_cutoff_radii = 3"), std::string::npos);
     GrowthParameters other_model = paper;

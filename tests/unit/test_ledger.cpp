@@ -34,6 +34,8 @@ TaskRecord sample_record(std::uint64_t id) {
     r.ejections = 1;
     r.dt_retries = 2;
     r.steps = 123456789012ULL;
+    r.retried_steps = 4567;
+    r.discarded_steps = 890;
     r.growth_wall_s = 1.5;
     r.metrics_wall_s = 0.25;
     return t;
@@ -62,6 +64,8 @@ void expect_equal(const TaskRecord& a, const TaskRecord& b) {
         EXPECT_EQ(a.result.metrics[i].radius_cm, b.result.metrics[i].radius_cm);
     }
     EXPECT_EQ(a.result.steps, b.result.steps);
+    EXPECT_EQ(a.result.retried_steps, b.result.retried_steps);
+    EXPECT_EQ(a.result.discarded_steps, b.result.discarded_steps);
     EXPECT_EQ(a.result.growth_wall_s, b.result.growth_wall_s);
 }
 

@@ -548,5 +548,38 @@ TEST(ManifestProfiles, FastSetsTheKnobsAndExplicitKeysWin) {
     EXPECT_NE(ids(expand_tasks(fast)), ids(expand_tasks(paper)));
 }
 
+// The hysteresis switch (physics.md §3.2) is a [physics] key; it and the model
+// revision enter the physics text (so archives of another switch or revision
+// are refused) and every task id, but not the seeds, and not the draws.
+TEST(ManifestPhysics, HysteresisAndModelRevision) {
+    const Manifest clamped = parse(manifest_text());
+    EXPECT_EQ(clamped.physics.hysteresis, Hysteresis::clamped);
+    const std::string text = campaign_physics_text(clamped);
+    EXPECT_NE(text.find("\nmodel_revision = 2\nhysteresis = clamped\n"), std::string::npos) << text;
+    const Manifest literal = parse(manifest_text() + "[physics]\nhysteresis = \"literal\"\n");
+    EXPECT_EQ(literal.physics.hysteresis, Hysteresis::literal);
+    EXPECT_EQ(literal.profile, "paper"); // a model option, not a knob
+    EXPECT_NE(campaign_physics_text(literal).find("hysteresis = literal\n"), std::string::npos);
+    const std::vector<Task> a = expand_tasks(clamped);
+    const std::vector<Task> b = expand_tasks(literal);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        EXPECT_NE(a[i].id, b[i].id);
+        EXPECT_EQ(a[i].growth.seed, b[i].growth.seed);
+        EXPECT_EQ(draw_identity(a[i].growth), draw_identity(b[i].growth));
+    }
+    const std::string e = error_of(manifest_text() + "[physics]\nhysteresis = \"chatter\"\n");
+    EXPECT_NE(e.find("physics.hysteresis"), std::string::npos) << e;
+    EXPECT_NE(e.find("literal"), std::string::npos) << e;
+    // The stored text of a first-wave campaign lacks the model lines: the
+    // difference names both revisions.
+    std::string first_wave = text;
+    first_wave.erase(first_wave.find("model_revision = 2\n"),
+                     std::string("model_revision = 2\nhysteresis = clamped\n").size());
+    const std::string difference = parameter_difference(first_wave, text);
+    EXPECT_NE(difference.find("model revision 1"), std::string::npos) << difference;
+    EXPECT_NE(difference.find("model revision 2"), std::string::npos) << difference;
+}
+
 } // namespace
 } // namespace dustgrow::campaign

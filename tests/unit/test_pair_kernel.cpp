@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The one-pair kernel against closed forms (physics.md §3).
 #include "dustgrow/core/error.hpp"
+#include "dustgrow/core/random.hpp"
 #include "dustgrow/physics/pair_kernel.hpp"
 #include "dustgrow/physics/parameters.hpp"
 
@@ -100,8 +101,14 @@ TEST(VanDerWaals, FarFieldFormMatchesTheFormula) {
     }
 }
 
+constexpr double density = 2.25;
+
 MonomerKinematics at(Vec3 position, double radius) {
-    return {position, {}, {}, radius};
+    return {position, {}, {}, radius, sphere_mass_g(radius, density)};
+}
+
+MonomerKinematics moving(Vec3 position, Vec3 velocity, Vec3 spin, double radius) {
+    return {position, velocity, spin, radius, sphere_mass_g(radius, density)};
 }
 
 PairCoefficients coefficients() {
@@ -112,12 +119,14 @@ PairCoefficients coefficients() {
     c.mu_roll = 1e-5;
     c.k_in_dyn_cm = 28.0;
     c.k_out_dyn_cm = 11.2;
+    c.time_step_s = 1.8e-10;
     return c;
 }
 
 TEST(Contact, HysteresisSwitchesOnTheDistanceOfThePreviousStep) {
     PairCoefficients c = coefficients();
     c.hamaker_erg = 0.0;
+    c.hysteresis = Hysteresis::literal;
     const double r = 1e-5;
     const double overlap = 1e-7;
     const MonomerKinematics a = at({}, r);
@@ -139,6 +148,55 @@ TEST(Contact, HysteresisSwitchesOnTheDistanceOfThePreviousStep) {
     EXPECT_FALSE(apart.in_contact);
     EXPECT_EQ(apart.force_on_a_dyn, Vec3{});
     EXPECT_EQ(apart.torque_on_a_dyn_cm, Vec3{});
+}
+
+// physics.md §3.2, clamped: |F_el| = k_out δ/2 + [u > 0] min((k_in − k_out) δ/2,
+// μ_ab u/Δt), u = (d_prev − d)/Δt. A fast approach gets the whole surplus (the
+// literal switch's bits), a slow one only what stops it within one step, a
+// pair at rest or receding none, and a pair that was not in contact before
+// (d_prev = ∞) all of it.
+TEST(Contact, ClampedSwitchNeverMoreThanStopsTheApproach) {
+    PairCoefficients c = coefficients();
+    c.hamaker_erg = 0.0;
+    c.mu_slide = 0.0;
+    c.mu_roll = 0.0;
+    PairCoefficients literal = c;
+    literal.hysteresis = Hysteresis::literal;
+    const double ra = 1e-5;
+    const double rb = 2e-5;
+    const MonomerKinematics a = at({}, ra);
+    const MonomerKinematics b = at({ra + rb - 1e-8, 0, 0}, rb);
+    const double d = b.position_cm.x;
+    const double overlap = ra + rb - d;
+    const double reduced = a.mass_g * b.mass_g / (a.mass_g + b.mass_g);
+    const double dt = c.time_step_s;
+    const double surplus = 0.5 * (c.k_in_dyn_cm - c.k_out_dyn_cm) * overlap;
+    const double unloading = 0.5 * c.k_out_dyn_cm * overlap;
+    // The approach speed at which the clamp starts to bind.
+    const double binding_speed = surplus * dt / reduced;
+    for (const double fraction : {1e-3, 0.1, 0.5, 0.999}) {
+        const double previous = d + fraction * binding_speed * dt;
+        const double u = (previous - d) / dt; // as represented
+        const PairForces f = pair_forces(a, b, previous, c);
+        const double expected = unloading + reduced * u / dt;
+        EXPECT_TRUE(f.loading);
+        EXPECT_NEAR(f.elastic_dyn, expected, 1e-9 * expected) << fraction;
+        EXPECT_NEAR(-f.force_on_a_dyn.x, f.elastic_dyn, 1e-15 * f.elastic_dyn);
+        // The surplus alone stops the approach within one step, never more:
+        // the relative speed change it gives in Δt is at most u.
+        EXPECT_LE((f.elastic_dyn - unloading) * dt / reduced, u * (1.0 + 1e-9)) << fraction;
+    }
+    for (const double fraction : {1.001, 10.0, 1e6}) {
+        const double previous = d + fraction * binding_speed * dt;
+        const PairForces f = pair_forces(a, b, previous, c);
+        EXPECT_EQ(f.elastic_dyn, pair_forces(a, b, previous, literal).elastic_dyn) << fraction;
+        EXPECT_EQ(f.elastic_dyn, 0.5 * c.k_in_dyn_cm * overlap) << fraction;
+    }
+    const double infinity = std::numeric_limits<double>::infinity();
+    EXPECT_EQ(pair_forces(a, b, infinity, c).elastic_dyn, 0.5 * c.k_in_dyn_cm * overlap);
+    EXPECT_EQ(pair_forces(a, b, d, c).elastic_dyn, unloading);
+    EXPECT_FALSE(pair_forces(a, b, d, c).loading);
+    EXPECT_EQ(pair_forces(a, b, d - 1e-12, c).elastic_dyn, unloading);
 }
 
 TEST(Contact, VanDerWaalsIsHeldAtHminInContact) {
@@ -168,6 +226,7 @@ TEST(Contact, SlidingUsesTheCorrectedContactPointVelocity) {
     const double omega = 1.0 / lever_b; // ω r_b' = 1 cm/s
     MonomerKinematics a = at({}, ra);
     a.velocity_cm_s = {0, -1.5, 0};
+    c.hysteresis = Hysteresis::literal; // d = d_prev: k_out either way
     MonomerKinematics b = at({d, 0, 0}, rb);
     b.spin_rad_s = {0, 0, omega};
     const PairForces f = pair_forces(a, b, d, c);
@@ -186,8 +245,9 @@ TEST(Contact, SwappingThePairMirrorsTheResult) {
     const PairCoefficients c = coefficients();
     const double ra = 2.3e-5;
     const double rb = 4.2e-6;
-    MonomerKinematics a{{1e-6, -2e-6, 3e-7}, {0.3, -0.2, 0.5}, {1e4, -3e4, 2e4}, ra};
-    MonomerKinematics b{{1e-6 + 2.5e-5, 4e-6, -2e-6}, {-0.4, 0.1, 0.2}, {-2e4, 5e3, 1e4}, rb};
+    MonomerKinematics a = moving({1e-6, -2e-6, 3e-7}, {0.3, -0.2, 0.5}, {1e4, -3e4, 2e4}, ra);
+    MonomerKinematics b =
+        moving({1e-6 + 2.5e-5, 4e-6, -2e-6}, {-0.4, 0.1, 0.2}, {-2e4, 5e3, 1e4}, rb);
     // Put b just inside contact along the line of centres.
     const Vec3 line = b.position_cm - a.position_cm;
     b.position_cm = a.position_cm + line * ((ra + rb - 3e-9) / norm(line));
@@ -202,7 +262,7 @@ TEST(Contact, SwappingThePairMirrorsTheResult) {
     EXPECT_NEAR(norm(ab.torque_on_b_dyn_cm - ba.torque_on_a_dyn_cm), 0.0, 1e-13 * torque_scale);
 }
 
-// Rolling friction (§3.4): the torques reduce the relative spin ω_a − ω_b.
+// Rolling friction (§3.4–3.5): the torques reduce the relative spin ω_a − ω_b.
 TEST(Contact, RollingTorqueOpposesRelativeSpin) {
     PairCoefficients c = coefficients();
     c.mu_slide = 0.0;
@@ -230,13 +290,93 @@ TEST(Contact, RollingTorqueOpposesRelativeSpin) {
     EXPECT_EQ(pair_forces(a, b, 2 * r - overlap, c).torque_on_a_dyn_cm, Vec3{});
 }
 
+/// The reference code's torques (physics.md §3.4 before the fix): F_roll from
+/// the spin times the lever s_a, applied with the levers s_a and s_b.
+struct OldRolling {
+    Vec3 torque_a, torque_b;
+};
+OldRolling old_rolling_torques(const MonomerKinematics& a, const MonomerKinematics& b,
+                               double elastic, double mu_roll) {
+    const Vec3 separation = b.position_cm - a.position_cm;
+    const double sum = a.radius_cm + b.radius_cm;
+    const Vec3 lever_a = separation * (a.radius_cm / sum);
+    const Vec3 lever_b = separation * (-b.radius_cm / sum);
+    const Vec3 rolling = cross(a.spin_rad_s - b.spin_rad_s, lever_a);
+    const Vec3 roll = rolling * (-mu_roll * elastic / norm(rolling));
+    return {cross(lever_a, roll), cross(lever_b, roll)};
+}
+
+// [fix] §3.4–3.5: for equal radii the couple with ℓ = d/2 is the reference
+// form, to round-off.
+TEST(Contact, RollingCoupleEqualsTheReferenceFormForEqualRadii) {
+    PairCoefficients c = coefficients();
+    c.mu_slide = 0.0;
+    RandomStream rng(17, 2, 0, 0);
+    for (int k = 0; k < 200; ++k) {
+        const double r = 1e-5 * std::exp(0.3 * rng.normal());
+        const Vec3 n = Vec3{rng.normal(), rng.normal(), rng.normal()};
+        const double d = 2 * r * (1.0 - 1e-3 * rng.uniform01());
+        MonomerKinematics a =
+            moving({}, {}, Vec3{rng.normal(), rng.normal(), rng.normal()} * 1e4, r);
+        MonomerKinematics b =
+            moving(n * (d / norm(n)), {}, Vec3{rng.normal(), rng.normal(), rng.normal()} * 1e4, r);
+        const PairForces f = pair_forces(a, b, std::numeric_limits<double>::infinity(), c);
+        ASSERT_TRUE(f.in_contact);
+        const OldRolling old = old_rolling_torques(a, b, f.elastic_dyn, c.mu_roll);
+        const double scale = norm(old.torque_a);
+        EXPECT_LE(norm(f.torque_on_a_dyn_cm - old.torque_a), 1e-14 * scale) << k;
+        EXPECT_LE(norm(f.torque_on_b_dyn_cm - old.torque_b), 1e-14 * scale) << k;
+    }
+}
+
+// [fix] §3.4–3.5: for any radii the rolling torques are a couple (opposite,
+// so angular momentum is kept) whose power −ℓ μ_r |F_el| |ω_d × n̂| is never
+// positive. The reference form fed energy in for co-rotating monomers of
+// radii 1 : 3 with ω_a = 2 ω_b.
+TEST(Contact, RollingCoupleIsOppositeAndOnlyDissipates) {
+    PairCoefficients c = coefficients();
+    c.mu_slide = 0.0;
+    RandomStream rng(18, 2, 0, 0);
+    for (int k = 0; k < 500; ++k) {
+        const double ra = 1e-5 * std::exp(0.8 * rng.normal());
+        const double rb = 1e-5 * std::exp(0.8 * rng.normal());
+        const Vec3 n = Vec3{rng.normal(), rng.normal(), rng.normal()};
+        const double d = (ra + rb) * (1.0 - 1e-3 * rng.uniform01());
+        const MonomerKinematics a =
+            moving({}, {}, Vec3{rng.normal(), rng.normal(), rng.normal()} * 1e4, ra);
+        const MonomerKinematics b =
+            moving(n * (d / norm(n)), {}, Vec3{rng.normal(), rng.normal(), rng.normal()} * 1e4, rb);
+        const PairForces f = pair_forces(a, b, std::numeric_limits<double>::infinity(), c);
+        ASSERT_TRUE(f.in_contact);
+        EXPECT_EQ(f.torque_on_a_dyn_cm, -f.torque_on_b_dyn_cm) << k;
+        const double power =
+            dot(f.torque_on_a_dyn_cm, a.spin_rad_s) + dot(f.torque_on_b_dyn_cm, b.spin_rad_s);
+        const Vec3 normal = n * (1.0 / norm(n));
+        const double lever = 2.0 * d * ra * rb / ((ra + rb) * (ra + rb));
+        const double expected =
+            -lever * c.mu_roll * f.elastic_dyn * norm(cross(a.spin_rad_s - b.spin_rad_s, normal));
+        EXPECT_LT(power, 0.0) << k;
+        EXPECT_NEAR(power, expected, 1e-10 * std::abs(expected)) << k;
+    }
+    // The counterexample of the reference form.
+    const double ra = 1e-5;
+    const double rb = 3e-5;
+    const MonomerKinematics a = moving({}, {}, {0, 0, 2e4}, ra);
+    const MonomerKinematics b = moving({ra + rb - 1e-8, 0, 0}, {}, {0, 0, 1e4}, rb);
+    const PairForces f = pair_forces(a, b, std::numeric_limits<double>::infinity(), c);
+    const OldRolling old = old_rolling_torques(a, b, f.elastic_dyn, c.mu_roll);
+    EXPECT_GT(dot(old.torque_a, a.spin_rad_s) + dot(old.torque_b, b.spin_rad_s), 0.0);
+    EXPECT_LT(dot(f.torque_on_a_dyn_cm, a.spin_rad_s) + dot(f.torque_on_b_dyn_cm, b.spin_rad_s),
+              0.0);
+}
+
 TEST(Contact, ZeroCoefficientsSwitchTermsOff) {
     PairCoefficients c = coefficients();
     c.mu_slide = 0.0;
     c.mu_roll = 0.0;
     const double r = 1e-5;
-    MonomerKinematics a{{}, {0, 1, 0}, {1e4, 2e4, 3e4}, r};
-    MonomerKinematics b{{2 * r - 1e-8, 0, 0}, {0, -1, 0}, {}, r};
+    MonomerKinematics a = moving({}, {0, 1, 0}, {1e4, 2e4, 3e4}, r);
+    MonomerKinematics b = moving({2 * r - 1e-8, 0, 0}, {0, -1, 0}, {}, r);
     const PairForces f = pair_forces(a, b, 1.0, c);
     EXPECT_EQ(f.torque_on_a_dyn_cm, Vec3{});
     EXPECT_EQ(f.torque_on_b_dyn_cm, Vec3{});

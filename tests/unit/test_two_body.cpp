@@ -39,6 +39,39 @@ TEST(TwoBody, RestitutionIsTheSquareRootOfTheStiffnessRatio) {
     }
 }
 
+// The clamped switch (physics.md §3.2) keeps the restitution: A = 0, μ = 0,
+// head on (scale-free without cohesion, so the step and the contact phase are
+// varied, not the speed), within 1e-3 of √c at f_dt = 0.01 and 0.05; it
+// differs from the literal switch only where the clamp binds, at the turning
+// point.
+TEST(TwoBody, ClampedHysteresisKeepsTheRestitution) {
+    const double k_ratio = 0.4;
+    for (const double factor : {0.01, 0.05}) {
+        RandomStream rng(2027, 3, static_cast<std::uint64_t>(factor * 1e4), 0);
+        double largest_error = 0.0;
+        double largest_change = 0.0;
+        for (int phase = 0; phase < 40; ++phase) {
+            TwoBodySetup s = elastic(k_ratio, 1.0);
+            s.physics.dt_factor = factor;
+            const double dt = make_two_body_scene(s).springs.dt_s;
+            s.gap_cm = rng.uniform01() * s.speed_cm_s * dt; // contact within the first step
+            const TwoBodyResult clamped = run_two_body(s);
+            s.physics.hysteresis = Hysteresis::literal;
+            const TwoBodyResult literal = run_two_body(s);
+            ASSERT_TRUE(clamped.restitution.has_value());
+            ASSERT_TRUE(literal.restitution.has_value());
+            const double error = std::abs(*clamped.restitution - std::sqrt(k_ratio));
+            EXPECT_LT(error, 1e-3) << "dt_factor " << factor << " phase " << phase;
+            largest_error = std::max(largest_error, error);
+            largest_change =
+                std::max(largest_change, std::abs(*clamped.restitution - *literal.restitution));
+        }
+        std::printf("dt_factor %g: clamped restitution within %.2e of sqrt(c), at most %.2e "
+                    "from the literal switch's\n",
+                    factor, largest_error, largest_change);
+    }
+}
+
 // A = 0, no friction, k_out = k_in: the energy error after the collision,
 // averaged over random contact phases, is second order in dt; every run at
 // the default dt factor stays below 5e-5 of the kinetic energy.
@@ -110,6 +143,15 @@ TEST(TwoBody, CohesiveCollisionRestsInsideTheHysteresisBand) {
             // switch, a few kicks of the contact force, ≪ the impact speed.
             EXPECT_LT(r.final_relative_speed_cm_s, 1e-2 * c.speed) << c.r1 << " " << c.speed;
             EXPECT_LT(r.energy_final_erg, r.energy_initial_erg);
+            // The clamped switch (physics.md §3.2) lets a resting contact creep
+            // to the top of the band at a speed ∝ dt: there by the end.
+            EXPECT_NEAR(r.final_overlap_cm, high, 1e-3 * high) << c.r1 << " " << c.speed;
+            // The literal switch rests anywhere inside the band.
+            s.physics.hysteresis = Hysteresis::literal;
+            const TwoBodyResult lit = run_two_body(s);
+            ASSERT_EQ(lit.outcome, TwoBodyOutcome::stuck);
+            EXPECT_GE(lit.final_overlap_cm, low * (1.0 - 1e-6)) << c.r1 << " " << c.speed;
+            EXPECT_LE(lit.final_overlap_cm, high * (1.0 + 1e-6)) << c.r1 << " " << c.speed;
         }
 }
 
@@ -119,7 +161,7 @@ struct ContactKinematics {
     double elastic_force;
     double kappa; ///< 1/m_a + 1/m_b + |s_a|²/I_a + |s_b|²/I_b
     Vec3 relative_spin;
-    double rolling_rate_factor; ///< |s_a|/I_a + |s_b|/I_b
+    double rolling_rate_factor; ///< ℓ (1/I_a + 1/I_b), ℓ = 2 d r_a r_b/(r_a + r_b)²
 };
 
 ContactKinematics contact_kinematics(const System& system) {
@@ -136,13 +178,12 @@ ContactKinematics contact_kinematics(const System& system) {
     k.tangential = relative - dot(relative, n) * n;
     EXPECT_EQ(system.contacts().size(), 1u);
     const Contact& c = system.contacts().front();
-    const double kk =
-        c.loading ? system.coefficients().k_in_dyn_cm : system.coefficients().k_out_dyn_cm;
-    k.elastic_force = 0.5 * kk * (sum - c.distance_cm);
+    k.elastic_force = c.elastic_dyn;
     k.kappa = 1 / p.mass_g[0] + 1 / p.mass_g[1] + norm_squared(lever_a) / p.inertia_g_cm2[0] +
               norm_squared(lever_b) / p.inertia_g_cm2[1];
     k.relative_spin = p.spin(0) - p.spin(1);
-    k.rolling_rate_factor = norm(lever_a) / p.inertia_g_cm2[0] + norm(lever_b) / p.inertia_g_cm2[1];
+    const double lever = 2.0 * d * p.radius_cm[0] * p.radius_cm[1] / (sum * sum);
+    k.rolling_rate_factor = lever * (1 / p.inertia_g_cm2[0] + 1 / p.inertia_g_cm2[1]);
     return k;
 }
 
@@ -245,48 +286,98 @@ TEST(TwoBody, ObliqueImpactSlipsAtTheCoulombRate) {
     }
 }
 
-// Rolling friction (§3.4): the relative spin ω_a − ω_b decays at
-// μ_r |F_el| (|s_a|/I_a + |s_b|/I_b), and the torques oppose it.
+// Rolling friction (§3.4–3.5): a couple ±ℓ n̂ × F_roll, so the relative spin
+// ω_a − ω_b decays at μ_r |F_el| ℓ (1/I_a + 1/I_b), and the torques oppose it;
+// for equal radii ℓ = d/2 = |s_a| = |s_b| (the reference code's rate).
 TEST(TwoBody, RollingFrictionSlowsTheRelativeSpinAtItsRate) {
-    TwoBodyScene scene = resting_pair(1e-5, 1e-5, 0.0, 1e-5);
-    System& system = scene.system;
-    ParticleState& p = system.modify_particles();
-    p.set_spin(0, {0, 2e4, 1e4});
-    p.set_spin(1, {0, -1e4, 0});
-    system.prepare();
-    const Vec3 spin0 = contact_kinematics(system).relative_spin;
-    EXPECT_LT(dot(system.particles().torque(0), spin0), 0.0);
-    EXPECT_GT(dot(system.particles().torque(1), spin0), 0.0);
-    ContactKinematics before = contact_kinematics(system);
-    double measured = 0.0;
-    double predicted = 0.0;
-    const double dt = system.dt_s();
-    for (int step = 0; step < 3000; ++step) {
-        system.step();
-        const ContactKinematics after = contact_kinematics(system);
-        measured += norm(after.relative_spin) - norm(before.relative_spin);
-        predicted -= 1e-5 * dt * 0.5 *
-                     (before.elastic_force * before.rolling_rate_factor +
-                      after.elastic_force * after.rolling_rate_factor);
-        before = after;
+    for (const double r2 : {1e-5, 2e-5, 5e-5}) {
+        TwoBodyScene scene = resting_pair(1e-5, r2, 0.0, 1e-5);
+        System& system = scene.system;
+        ParticleState& p = system.modify_particles();
+        p.set_spin(0, {0, 2e4, 1e4});
+        p.set_spin(1, {0, -1e4, 0});
+        system.prepare();
+        const Vec3 spin0 = contact_kinematics(system).relative_spin;
+        EXPECT_LT(dot(system.particles().torque(0), spin0), 0.0);
+        EXPECT_GT(dot(system.particles().torque(1), spin0), 0.0);
+        ContactKinematics before = contact_kinematics(system);
+        double measured = 0.0;
+        double predicted = 0.0;
+        const double dt = system.dt_s();
+        for (int step = 0; step < 3000; ++step) {
+            system.step();
+            const ContactKinematics after = contact_kinematics(system);
+            measured += norm(after.relative_spin) - norm(before.relative_spin);
+            predicted -= 1e-5 * dt * 0.5 *
+                         (before.elastic_force * before.rolling_rate_factor +
+                          after.elastic_force * after.rolling_rate_factor);
+            before = after;
+        }
+        ASSERT_LT(measured, 0.0);
+        EXPECT_NEAR(measured / predicted, 1.0, 1e-3);
+        // The spin direction is kept: only its magnitude decays.
+        const Vec3 spin1 = contact_kinematics(system).relative_spin;
+        EXPECT_NEAR(dot(spin1, spin0) / (norm(spin1) * norm(spin0)), 1.0, 1e-12);
     }
-    ASSERT_LT(measured, 0.0);
-    EXPECT_NEAR(measured / predicted, 1.0, 1e-3);
-    // The spin direction is kept: only its magnitude decays.
-    const Vec3 spin1 = contact_kinematics(system).relative_spin;
-    EXPECT_NEAR(dot(spin1, spin0) / (norm(spin1) * norm(spin0)), 1.0, 1e-12);
 }
 
-// Oblique impacts: linear and angular momentum are conserved to round-off.
-// Every term conserves both for equal radii; for unequal radii the rolling
-// torques s_a × F_r and s_b × F_r of physics.md §3.5 are not a pure couple,
-// so that case is run with μ_r = 0 (see the README's note on the model).
+// [fix] of physics.md §3.4–3.5: for radii 1 : 2 and 1 : 5 a spinning pair held
+// in contact by cohesion keeps its total angular momentum over 1e6 steps
+// (|ΔL|/|L| ≤ 1e-12) with sliding and rolling friction on; the reference
+// code's rolling torques, not opposite for unequal radii, drifted L_z by 7 %
+// in 3e6 steps. Rolling friction only dissipates: the rotational energy of
+// the relative spin never grows (sliding off, so rolling is all that acts on it).
+TEST(TwoBody, RollingCoupleConservesAngularMomentumForUnequalRadii) {
+    for (const double r2 : {2e-5, 5e-5}) {
+        TwoBodyScene scene = resting_pair(1e-5, r2, 0.1, 1e-5);
+        System& system = scene.system;
+        ParticleState& p = system.modify_particles();
+        p.set_spin(0, {1e3, 2e4, 1e4});
+        p.set_spin(1, {0, -1e4, 3e3});
+        system.prepare();
+        const Vec3 l0 = system.angular_momentum();
+        double worst = 0.0;
+        for (int step = 1; step <= 1000000; ++step) {
+            system.step();
+            if (step % 1000 == 0) {
+                ASSERT_EQ(system.contacts().size(), 1u) << "r2 " << r2 << " step " << step;
+                worst = std::max(worst, norm(system.angular_momentum() - l0) / norm(l0));
+            }
+        }
+        EXPECT_LE(worst, 1e-12) << "r2 " << r2;
+        std::printf("radii 1 : %g: largest |dL|/|L| over 1e6 steps %.2e\n", r2 / 1e-5, worst);
+    }
+    for (const double r2 : {2e-5, 5e-5}) {
+        TwoBodyScene scene = resting_pair(1e-5, r2, 0.0, 1e-5);
+        System& system = scene.system;
+        ParticleState& p = system.modify_particles();
+        // Co-rotating, the case in which the reference torques fed energy in.
+        p.set_spin(0, {0, 0, 2e4});
+        p.set_spin(1, {0, 0, 1e4});
+        system.prepare();
+        const auto spin_energy = [&] {
+            const ParticleState& q = system.particles();
+            return 0.5 * q.inertia_g_cm2[0] * norm_squared(q.spin(0)) +
+                   0.5 * q.inertia_g_cm2[1] * norm_squared(q.spin(1));
+        };
+        double last = spin_energy();
+        for (int step = 0; step < 20000; ++step) {
+            system.step();
+            const double now = spin_energy();
+            ASSERT_LE(now, last * (1.0 + 1e-15)) << "r2 " << r2 << " step " << step;
+            last = now;
+        }
+    }
+}
+
+// Oblique impacts: linear and angular momentum are conserved to round-off,
+// for equal and unequal radii (rolling friction acts as a couple, §3.5).
 TEST(TwoBody, ObliqueImpactsConserveMomentum) {
     struct Case {
         double r2, impact_fraction, mu_roll, hamaker;
     };
     for (const Case& c : {Case{1e-5, 0.5, 1e-5, 4.7e-12}, Case{1e-5, 0.9, 1e-5, 0.0},
-                          Case{2.3e-5, 0.6, 0.0, 4.7e-12}, Case{4.2e-6, 0.3, 0.0, 4.7e-12}}) {
+                          Case{2.3e-5, 0.6, 1e-5, 4.7e-12}, Case{4.2e-6, 0.3, 1e-5, 4.7e-12}}) {
         TwoBodySetup s;
         s.radius_2_cm = c.r2;
         s.speed_cm_s = 2.0;

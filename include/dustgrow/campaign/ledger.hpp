@@ -40,6 +40,8 @@ struct LedgerState {
     std::uint64_t records = 0;
     std::uint64_t finished_records = 0; ///< results recorded (a task twice would be a bug)
     std::uint64_t repaired_bytes = 0;   ///< torn tail cut off on open
+    /// 2 (current), or 1: the first wave's, read but never extended.
+    int format = 2;
     /// Results by task id (failed ones included).
     std::map<std::uint64_t, TaskRecord> results;
     /// Attempts that ended without a result or a stop record and made no

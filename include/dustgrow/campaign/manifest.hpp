@@ -54,6 +54,12 @@ struct Manifest {
 
 /// Parses and validates; throws ManifestError.
 Manifest parse_manifest(std::string_view text, std::string_view source);
+
+/// The manifest an archive stores, with the model revision its physics text
+/// records (the first wave's archives: revision 1, the literal switch), so
+/// that its tasks get the identities they were stored under.
+Manifest parse_archived_manifest(std::string_view text, std::string_view source,
+                                 const std::string& physics_text);
 /// Reads the file and parses it; throws ManifestError (also for a missing file).
 Manifest load_manifest(const std::string& path);
 /// The embedded default (campaigns/demo.toml, compiled in).

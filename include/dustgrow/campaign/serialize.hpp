@@ -102,10 +102,14 @@ private:
     std::size_t position_ = 0;
 };
 
+/// Layouts of a task result: the first wave's (ledger format 1, without the
+/// retried and discarded steps) and the current one, which encode() writes.
+enum class RecordFormat { first_wave, current };
+
 void encode(ByteWriter& out, const TaskResult& result);
-TaskResult decode_task_result(ByteReader& in);
+TaskResult decode_task_result(ByteReader& in, RecordFormat format = RecordFormat::current);
 void encode(ByteWriter& out, const TaskRecord& record);
-TaskRecord decode_task_record(ByteReader& in);
+TaskRecord decode_task_record(ByteReader& in, RecordFormat format = RecordFormat::current);
 void encode(ByteWriter& out, const TaskMetrics& metrics);
 TaskMetrics decode_task_metrics(ByteReader& in);
 void encode(ByteWriter& out, const Summary& summary);

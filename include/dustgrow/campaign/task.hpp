@@ -103,6 +103,11 @@ struct TaskResult {
     std::uint64_t ejections = 0;
     std::uint64_t dt_retries = 0; ///< collisions and relaxation together
     std::uint64_t steps = 0;      ///< integration steps, collisions and relaxation
+    /// Steps of runs redone with dt halved (collisions and relaxation), and of
+    /// missed placements and ejected attempts: steps + retried_steps +
+    /// discarded_steps is every step the task cost.
+    std::uint64_t retried_steps = 0;
+    std::uint64_t discarded_steps = 0;
     // Run facts (not functions of the task; excluded from comparisons).
     double growth_wall_s = 0.0; ///< summed over every run of the task
     double metrics_wall_s = 0.0;

@@ -12,13 +12,16 @@
 namespace dustgrow {
 
 /// One pair in contact at the last force evaluation: the per-pair history of
-/// physics.md §2 (centre distance, for the loading/unloading switch) and which
-/// spring constant acted.
+/// physics.md §2 (centre distance, for the loading/unloading switch), the
+/// elastic force that acted and whether the pair was loading.
 struct Contact {
     std::uint32_t a = 0; ///< smaller index
     std::uint32_t b = 0; ///< larger index
     double distance_cm = 0.0;
-    bool loading = false; ///< k_in acted (the pair was approaching)
+    bool loading = false; ///< the pair was approaching (d < d_prev)
+    /// |F_el| (§3.2): k_out δ/2 plus the loading surplus that acted; the
+    /// spring's stored energy for diagnostics is |F_el| δ/2.
+    double elastic_dyn = 0.0;
 };
 
 /// Contacts sorted by (a, b).
@@ -78,7 +81,7 @@ public:
     std::size_t chunk_count() const noexcept { return bounds_.empty() ? 0 : bounds_.size() - 1; }
 
     /// Result columns of a near-pair batch (structure of arrays): force on a,
-    /// torques on a and b, distance, contact and loading flags.
+    /// torques on a and b, distance, contact and loading flags, |F_el|.
     enum NearOutput : std::size_t {
         force_x,
         force_y,
@@ -92,6 +95,7 @@ public:
         distance,
         contact,
         loading,
+        elastic,
         near_outputs
     };
     using NearColumns = std::array<AlignedVector, near_outputs>;

@@ -64,7 +64,7 @@ struct ParticleState {
     void set_velocity(std::size_t i, const Vec3& v);
     void set_spin(std::size_t i, const Vec3& w);
     MonomerKinematics kinematics(std::size_t i) const {
-        return {position(i), velocity(i), spin(i), radius_cm[i]};
+        return {position(i), velocity(i), spin(i), radius_cm[i], mass_g[i]};
     }
 };
 

@@ -14,7 +14,8 @@ struct EnergyBreakdown {
     double translational_erg = 0.0; ///< Σ ½ m v²
     double rotational_erg = 0.0;    ///< Σ ½ I ω²
     double vdw_erg = 0.0;           ///< Σ over pairs of U(h) (§3.1)
-    double spring_erg = 0.0;        ///< Σ over contacts of k δ²/4, with the k acting now
+    double vdw_magnitude_erg = 0.0; ///< Σ over pairs of |U(h)|
+    double spring_erg = 0.0;        ///< Σ over contacts of |F_el| δ/2 (k δ²/4, k = 2|F_el|/δ)
     /// Σ over contacts of k_out δ²/4: the least the springs can hold along any
     /// loading path (physics.md §6.3).
     double spring_unloading_erg = 0.0;
@@ -23,6 +24,11 @@ struct EnergyBreakdown {
     /// that this dissipative model can never raise (physics.md §6.3).
     double lower_bound() const {
         return translational_erg + rotational_erg + vdw_erg + spring_unloading_erg;
+    }
+    /// Σ of the magnitudes of the terms lower_bound() adds up: the scale of
+    /// its rounding (the floor of the energy rule's tolerance, §6.3).
+    double lower_bound_magnitude() const {
+        return translational_erg + rotational_erg + vdw_magnitude_erg + spring_unloading_erg;
     }
 };
 

@@ -9,6 +9,7 @@
 
 #include "dustgrow/dem/force_loop.hpp"
 #include "dustgrow/dem/particles.hpp"
+#include "dustgrow/growth/failure_watch.hpp"
 #include "dustgrow/growth/parameters.hpp"
 
 #include <atomic>
@@ -28,18 +29,28 @@ struct CollisionRecord {
     double offset_2_cm = 0.0;
     std::uint32_t attempts = 0; ///< attempts with fresh draws (1 + ejections)
     std::uint32_t misses = 0; ///< placements that missed (collision) or offsets rejected (sticking)
-    std::uint32_t ejections = 0;          ///< attempts that ended with a monomer ejected
-    std::uint32_t dt_retries = 0;         ///< dt halvings after numerical failures
-    std::uint64_t steps = 0;              ///< integration steps of the accepted run
+    std::uint32_t ejections = 0;  ///< attempts that ended with a monomer ejected
+    std::uint32_t dt_retries = 0; ///< dt halvings after numerical failures
+    std::uint64_t steps = 0;      ///< integration steps of the accepted run
+    /// Steps of runs that failed numerically and were redone with dt halved.
+    std::uint64_t retried_steps = 0;
+    /// Steps of runs whose outcome was thrown away: missed placements and
+    /// attempts that ejected a monomer. steps + retried_steps +
+    /// discarded_steps is every step the collision cost.
+    std::uint64_t discarded_steps = 0;
     double time_to_first_contact_s = 0.0; ///< stepped (after any short approach)
     /// The short approach (0 when off): how far along its line the projectile
     /// started beyond the paper's start, and the time that stretch would take.
     double approach_skipped_cm = 0.0;
     double approach_skipped_s = 0.0;
     /// E_low at the end of the accepted run minus at its start (physics.md §6.3;
-    /// ≤ 0 in the continuous model, a slow creep upwards shows the discrete
-    /// model's friction/hysteresis chatter).
+    /// ≤ 0 in the continuous model).
     double energy_change_erg = 0.0;
+    /// The accepted run's largest rise of E_low above its running minimum
+    /// (what the energy rule judges), and its largest rise between two
+    /// consecutive checks (1024 steps apart).
+    double energy_rise_erg = 0.0;
+    double energy_window_rise_erg = 0.0;
     double wall_s = 0.0; ///< wall-clock time (not a function of the inputs)
 };
 
@@ -65,10 +76,13 @@ struct GrowthState {
     std::vector<CollisionRecord> collisions;
     std::uint64_t relax_steps_done = 0;
     std::uint64_t relax_steps_total = 0;
-    /// E_low when the relaxation started.
-    double relax_energy_start_erg = 0.0;
-    /// Halvings of the relaxation's dt after numerical failures.
+    /// The energy rule of the relaxation in progress (its start, running
+    /// minimum and largest rises), continued exactly on resume.
+    EnergyWatch relax_energy;
+    /// Halvings of the relaxation's dt after numerical failures, and the
+    /// steps of the failed runs.
     std::uint32_t relax_dt_retries = 0;
+    std::uint64_t relax_retried_steps = 0;
     /// The early end rule during relaxation (settle_energy_fraction > 0),
     /// sampled every 1024 steps: the contact graph's signature and the step
     /// since which it is unchanged (0: not sampled yet).
@@ -111,8 +125,9 @@ struct GrowthControl {
     std::function<void(const GrowthState&)> on_relax_progress;
     /// Called when a collision (index, from 1) or the final relaxation (index
     /// 0) failed numerically and is redone with dt halved: the halvings so far
-    /// (1 to 3) and what went wrong.
-    std::function<void(std::uint32_t index, std::uint32_t halvings, const std::string& failure)>
+    /// (1 to 3), the steps the failed run took, and what went wrong.
+    std::function<void(std::uint32_t index, std::uint32_t halvings, std::uint64_t steps,
+                       const std::string& failure)>
         on_retry;
 };
 

@@ -36,17 +36,29 @@ struct GrowthParameters {
 void validate(const GrowthParameters& parameters);
 
 /// The parameters as canonical text, one `name = value` per line, numbers
-/// written exactly: the input of task_identity() and of resume checks.
+/// written exactly: the input of task_identity() and of resume checks. It
+/// ends with the model revision and the hysteresis switch (absent for
+/// revision 1, the files of the first wave, whose text is unchanged).
 std::string canonical_text(const GrowthParameters& parameters);
+
+/// The model revision a canonical text (or a campaign's physics text) records:
+/// its `model_revision` line, 1 where it has none (the first wave's).
+std::uint32_t model_revision_of(const std::string& text);
+
+/// first_difference() of two canonical texts (or texts that contain them),
+/// and, when their model revisions differ, what each revision is: the
+/// message of a refused resume or merge.
+std::string parameter_difference(const std::string& stored, const std::string& requested);
 
 /// Task identity (physics.md §10): a stable hash of every parameter except
 /// the seed. Random numbers are keyed by (seed, task identity).
 std::uint64_t task_identity(const GrowthParameters& parameters);
 
-/// What the random draws are keyed by: the task identity of the parameters
-/// with every accuracy knob at its paper value (without_knobs). Runs that
-/// differ only in knobs draw the same projectiles; with the knobs off it is
-/// task_identity() itself.
+/// What the random draws are keyed by: the hash of the canonical text of the
+/// parameters with every accuracy knob at its paper value (without_knobs) and
+/// without the model lines (revision, hysteresis). Runs that differ only in
+/// knobs, in the hysteresis switch or in the model revision draw the same
+/// projectiles (paired comparisons, also with the first wave's code).
 std::uint64_t draw_identity(const GrowthParameters& parameters);
 
 } // namespace dustgrow

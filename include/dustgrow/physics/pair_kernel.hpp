@@ -3,10 +3,11 @@
 
 /// The stateless pair-force kernel of physics.md §3 (paper §2.1): van der Waals
 /// (Hamaker sphere-sphere with the h_min clamp), the half-overlap hysteretic
-/// spring, kinetic sliding friction and rolling friction. Pure functions of two
-/// monomers' state and the run's coefficients, marked DUSTGROW_HD so the CPU
-/// loop and a GPU loop evaluate the same expressions. Terms whose coefficient
-/// is zero are skipped.
+/// spring with the clamped loading switch (§3.2), kinetic sliding friction and
+/// rolling friction as a couple (§3.4–3.5). Pure functions of two monomers'
+/// state and the run's coefficients, marked DUSTGROW_HD so the CPU loop and a
+/// GPU loop evaluate the same expressions. Terms whose coefficient is zero are
+/// skipped.
 ///
 /// Conventions: a and b are the two monomers, separation = x_b − x_a,
 /// n̂ = separation/d, gap h = d − (r_a + r_b), overlap δ = −h. Forces are those
@@ -14,6 +15,7 @@
 
 #include "dustgrow/core/host_device.hpp"
 #include "dustgrow/core/vec3.hpp"
+#include "dustgrow/physics/hysteresis.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -31,6 +33,12 @@ struct PairCoefficients {
     double mu_roll = 0.0;      ///< μ_r; 0 switches rolling friction off
     double k_in_dyn_cm = 0.0;  ///< spring constant while approaching (loading)
     double k_out_dyn_cm = 0.0; ///< spring constant otherwise (unloading)
+    /// How the spring switches between k_in and k_out (physics.md §3.2).
+    Hysteresis hysteresis = Hysteresis::clamped;
+    /// Δt of the run, which the clamped switch needs (the surplus may stop the
+    /// approach within one step); System keeps it equal to its time step,
+    /// halvings included.
+    double time_step_s = 0.0;
     /// The van der Waals cut-off, a fast-path knob (0 = off): a pair that does
     /// not include particle `exact_index` feels no van der Waals force once its
     /// surface gap exceeds vdw_cutoff_radii × the larger radius. The force
@@ -154,28 +162,64 @@ DUSTGROW_HD inline double spring_energy_erg(double k_dyn_cm, double overlap_cm) 
     return 0.25 * k_dyn_cm * overlap_cm * overlap_cm;
 }
 
-/// Position, velocity, spin and radius of one monomer, as the kernel sees it.
+/// Position, velocity, spin, radius and mass of one monomer, as the kernel sees it.
 struct MonomerKinematics {
     Vec3 position_cm;
     Vec3 velocity_cm_s;
     Vec3 spin_rad_s;
     double radius_cm = 0.0;
+    double mass_g = 0.0; ///< the clamped hysteresis needs the pair's reduced mass
 };
+
+/// Magnitude of the elastic force |F_el| of a pair with overlap δ > 0
+/// (physics.md §3.2), with d and d_prev the centre distances now and at the
+/// previous force evaluation (d_prev = ∞ for a pair that was not in contact).
+/// The pair is loading (approaching) when d < d_prev.
+///   literal: k_in δ/2 while loading, k_out δ/2 otherwise.
+///   clamped: k_out δ/2 + [u > 0] min((k_in − k_out) δ/2, μ_ab u/Δt), with
+///            u = (d_prev − d)/Δt and μ_ab = m_a m_b/(m_a + m_b): the loading
+///            surplus can stop the approach within one step but never reverse
+///            it, so a resting contact no longer chatters between the springs.
+/// The clamp is evaluated as min(k_in δ/2, k_out δ/2 + μ_ab u/Δt), the same
+/// value rearranged, so that where it does not bind it gives the literal
+/// switch's bits. Branch-free in the pair's values (selects only).
+DUSTGROW_HD inline double elastic_force_dyn(double overlap_cm, double distance_cm,
+                                            double previous_distance_cm, double mass_a_g,
+                                            double mass_b_g, const PairCoefficients& c) {
+    const bool loading = distance_cm < previous_distance_cm;
+    const double unloading = 0.5 * c.k_out_dyn_cm * overlap_cm;
+    const double full = 0.5 * c.k_in_dyn_cm * overlap_cm;
+    // μ_ab u/Δt = m_a m_b (d_prev − d) / ((m_a + m_b) Δt²): ∞ for d_prev = ∞.
+    const double stopping = mass_a_g * mass_b_g * (previous_distance_cm - distance_cm) /
+                            ((mass_a_g + mass_b_g) * (c.time_step_s * c.time_step_s));
+    const double clamped = unloading + stopping;
+    const double loaded = c.hysteresis == Hysteresis::literal ? full
+                          : clamped < full                    ? clamped
+                                                              : full;
+    return loading ? loaded : unloading;
+}
+
+/// Energy stored in the spring for diagnostics (§3.2): |F_el| δ/2, i.e.
+/// k δ²/4 with the effective k = 2|F_el|/δ.
+DUSTGROW_HD inline double stored_spring_energy_erg(double elastic_dyn, double overlap_cm) {
+    return 0.5 * elastic_dyn * overlap_cm;
+}
 
 /// Contact part of one pair's interaction.
 struct ContactForces {
-    Vec3 force_on_a_dyn;     ///< elastic + sliding; b receives the opposite
-    Vec3 torque_on_a_dyn_cm; ///< s_a × (F_slide + F_roll)
-    Vec3 torque_on_b_dyn_cm; ///< s_b × (−F_slide + F_roll)
-    bool loading = false;    ///< k_in was used (the pair is approaching)
+    Vec3 force_on_a_dyn;      ///< elastic + sliding; b receives the opposite
+    Vec3 torque_on_a_dyn_cm;  ///< s_a × F_slide + ℓ n̂ × F_roll
+    Vec3 torque_on_b_dyn_cm;  ///< −s_b × F_slide − ℓ n̂ × F_roll
+    double elastic_dyn = 0.0; ///< |F_el|
+    bool loading = false;     ///< the pair is approaching (d < d_prev)
 };
 
 /// Contact forces (§3.2–3.5) of a pair with overlap δ (0 gives all terms 0).
 /// `separation` is x_b − x_a, `distance_cm` its length and `inverse_distance`
 /// 1/d; `previous_distance_cm` is the centre distance of the previous force
-/// evaluation (the loading/unloading switch: k_in if d < d_prev, k_out
-/// otherwise). Velocities and spins are those available when forces are
-/// computed (the half-step values of velocity Verlet).
+/// evaluation (the loading/unloading switch, elastic_force_dyn()). Velocities
+/// and spins are those available when forces are computed (the half-step
+/// values of velocity Verlet).
 /// Written with selects rather than branches on per-pair values, so that a
 /// loop over pairs vectorises; only coefficients branch (a run-wide switch).
 template <class Terms = RuntimeTerms>
@@ -185,8 +229,9 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
                double previous_distance_cm, const PairCoefficients& c) {
     ContactForces out;
     out.loading = distance_cm < previous_distance_cm;
-    const double k = out.loading ? c.k_in_dyn_cm : c.k_out_dyn_cm;
-    const double elastic = 0.5 * k * overlap_cm;
+    const double elastic =
+        elastic_force_dyn(overlap_cm, distance_cm, previous_distance_cm, a.mass_g, b.mass_g, c);
+    out.elastic_dyn = elastic;
     const Vec3 normal = separation * inverse_distance;
     out.force_on_a_dyn = -elastic * normal; // pushes a away from b
     if (!Terms::slide(c) && !Terms::roll(c)) {
@@ -198,7 +243,6 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
     const Vec3 lever_a = separation * (a.radius_cm * inverse_sum);
     const Vec3 lever_b = separation * (-b.radius_cm * inverse_sum);
     Vec3 slide;
-    Vec3 roll;
     if (Terms::slide(c)) {
         // [fix] b's contact point moves with ω_b × s_b (the reference code used −ω_b × s_a).
         const Vec3 relative = (b.velocity_cm_s + cross(b.spin_rad_s, lever_b)) -
@@ -209,14 +253,22 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
         slide = tangential * (speed > friction_speed_floor_cm_s ? scale : 0.0);
         out.force_on_a_dyn += slide;
     }
+    out.torque_on_a_dyn_cm = cross(lever_a, slide);
+    out.torque_on_b_dyn_cm = cross(lever_b, -slide);
     if (Terms::roll(c)) {
-        const Vec3 rolling = cross(a.spin_rad_s - b.spin_rad_s, lever_a);
+        // [fix] A couple with the lever ℓ = 2 d r_a r_b/(r_a + r_b)² (= d/2 for
+        // equal radii, where it is the reference code's torque): opposite
+        // torques ±ℓ n̂ × F_roll conserve angular momentum and only dissipate.
+        const Vec3 couple_lever =
+            separation * (2.0 * a.radius_cm * b.radius_cm * inverse_sum * inverse_sum); // ℓ n̂
+        const Vec3 rolling = cross(a.spin_rad_s - b.spin_rad_s, couple_lever); // ℓ (ω_d × n̂)
         const double speed = std::sqrt(norm_squared(rolling));
         const double scale = -c.mu_roll * elastic / speed;
-        roll = rolling * (speed > friction_speed_floor_cm_s ? scale : 0.0);
+        const Vec3 roll = rolling * (speed > friction_speed_floor_cm_s ? scale : 0.0);
+        const Vec3 couple = cross(couple_lever, roll);
+        out.torque_on_a_dyn_cm += couple;
+        out.torque_on_b_dyn_cm -= couple;
     }
-    out.torque_on_a_dyn_cm = cross(lever_a, slide + roll);
-    out.torque_on_b_dyn_cm = cross(lever_b, roll - slide);
     return out;
 }
 
@@ -226,6 +278,7 @@ struct PairForces {
     Vec3 torque_on_a_dyn_cm;
     Vec3 torque_on_b_dyn_cm;
     double distance_cm = 0.0;
+    double elastic_dyn = 0.0; ///< |F_el| (0 out of contact)
     bool in_contact = false;
     bool loading = false;
 };
@@ -250,6 +303,7 @@ near_pair_forces(const MonomerKinematics& a, const MonomerKinematics& b, const V
         contact_forces<Terms>(a, b, separation, distance, inverse_distance, touching ? -gap : 0.0,
                               previous_distance_cm, c);
     out.loading = touching & contact.loading; // not &&: no branch
+    out.elastic_dyn = contact.elastic_dyn;
     out.force_on_a_dyn = contact.force_on_a_dyn;
     out.torque_on_a_dyn_cm = contact.torque_on_a_dyn_cm;
     out.torque_on_b_dyn_cm = contact.torque_on_b_dyn_cm;

@@ -1,9 +1,22 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include "dustgrow/physics/hysteresis.hpp"
+
+#include <cstdint>
 #include <string_view>
 
 namespace dustgrow {
+
+/// Revision of the model this code integrates. Results of different
+/// revisions differ, so files and archives of another revision never resume
+/// or merge with this one (the revision is part of canonical_text()).
+///   1: the first wave (the paper's switch stepped literally, the reference
+///      code's rolling torques, E_low judged window by window);
+///   2: physics.md §3.2 clamped hysteresis (or `hysteresis = literal`),
+///      §3.4–3.5 the rolling couple, §6.3 the accumulated energy rule with
+///      its rounding floor.
+inline constexpr std::uint32_t current_model_revision = 2;
 
 /// Parameters of the model (physics.md §1), cgs, units in every name. The
 /// defaults are the paper profile. The field names double as the keys of a
@@ -36,7 +49,19 @@ struct PhysicsParameters {
     // acceleration of approach_tolerance × v²/r₀, with the speed that pull
     // would have given it. 0 = off (the full approach is stepped).
     double approach_tolerance = 0.0;
+    /// The loading switch of the contact spring (§3.2): clamped in every
+    /// profile; `literal` to measure what the clamp changes.
+    Hysteresis hysteresis = Hysteresis::clamped;
+    /// The model revision the parameters belong to (current_model_revision
+    /// for everything this code runs; files of older code read back with theirs).
+    std::uint32_t model_revision = current_model_revision;
 };
+
+std::string_view to_string(Hysteresis hysteresis);
+/// Throws InputError naming the text and the allowed values ("clamped", "literal").
+Hysteresis parse_hysteresis(std::string_view text);
+/// What a model revision changed, for messages that refuse to mix revisions.
+std::string_view describe_model_revision(std::uint32_t revision);
 
 /// The accuracy profiles (accuracy.md): `paper` is physics.md with every
 /// fast-path knob off; `fast` sets the knobs to the values docs/accuracy.md
@@ -84,7 +109,12 @@ inline PhysicsParameters paper_profile() {
 }
 
 /// Throws InputError naming the first parameter outside its allowed range.
+/// Any known model revision passes (parameters of older files are described
+/// and identified); running needs require_current_model().
 void validate(const PhysicsParameters& parameters);
+/// Throws InputError unless the parameters are of current_model_revision:
+/// what every integration checks before it runs.
+void require_current_model(const PhysicsParameters& parameters);
 
 /// Throws InputError(name, value, "> 0") unless value > 0 and finite.
 void require_positive(std::string_view name, double value);

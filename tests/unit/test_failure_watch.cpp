@@ -1,0 +1,202 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The numerics of model revision 2 on resting and constructed scenes
+// (physics.md §3.2 clamped hysteresis, §6.3 the accumulated energy rule and
+// its rounding floor): what the clamp fixes, and that the rule catches what
+// it must.
+#include "dustgrow/growth/failure_watch.hpp"
+#include "dustgrow/growth/settling.hpp"
+#include "dustgrow/physics/stiffness.hpp"
+
+#include "clusters.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+namespace dustgrow {
+namespace {
+
+struct RestingScene {
+    ParticleState particles;
+    PairCoefficients coefficients;
+    double dt_s = 0.0;
+};
+
+constexpr double r0 = 1.0e-5;
+
+/// The rest band 2F_vdW(h_min)/k_in ≤ δ ≤ 2F_vdW(h_min)/k_out of two monomers of radius r0.
+struct Band {
+    double low_cm, high_cm;
+};
+Band rest_band(const PhysicsParameters& physics, const StiffnessAndStep& springs) {
+    const double pull =
+        vdw_force_dyn(r0, r0, physics.h_min_cm, physics.hamaker_erg, physics.h_min_cm);
+    return {2.0 * pull / springs.k_in_dyn_cm, 2.0 * pull / springs.k_out_dyn_cm};
+}
+
+/// A block of 45 equal monomers at rest (a 4 × 4 × 3 simple-cubic lattice)
+/// whose contacts sit at 90 % of the way up the hysteresis band; the pull of
+/// the pairs not in contact sets it into slow internal motion, and it
+/// compacts to some 120 contacts.
+RestingScene resting_cluster(const PhysicsParameters& physics) {
+    const StiffnessAndStep springs = stiffness_and_step(physics, r0, r0, 1.0);
+    const Band band = rest_band(physics, springs);
+    const double overlap = band.low_cm + 0.9 * (band.high_cm - band.low_cm);
+    RestingScene scene;
+    for (std::size_t k = 0; k < 45; ++k) {
+        const Vec3 cell{static_cast<double>(k % 4), static_cast<double>((k / 4) % 4),
+                        static_cast<double>(k / 16)};
+        scene.particles.add(cell * (2.0 * r0 - overlap), {}, {}, r0, physics.density_g_cm3);
+    }
+    scene.coefficients = pair_coefficients(physics, springs);
+    scene.dt_s = springs.dt_s;
+    return scene;
+}
+
+/// Two monomers at rest at the top of the band, where k_out δ/2 = F_vdW(h_min):
+/// in equilibrium, so E_low stays where it is (up to rounding).
+RestingScene resting_pair(const PhysicsParameters& physics) {
+    const StiffnessAndStep springs = stiffness_and_step(physics, r0, r0, 1.0);
+    RestingScene scene;
+    scene.particles.add({}, {}, {}, r0, physics.density_g_cm3);
+    scene.particles.add({2.0 * r0 - rest_band(physics, springs).high_cm, 0, 0}, {}, {}, r0,
+                        physics.density_g_cm3);
+    scene.coefficients = pair_coefficients(physics, springs);
+    scene.dt_s = springs.dt_s;
+    return scene;
+}
+
+/// Adds `energy_erg` of kinetic energy as a rigid translation along x (which
+/// leaves the internal motion as it was): ½ M Δ² + P_x Δ = energy.
+void inject(System& system, double energy_erg) {
+    ParticleState& p = system.modify_particles();
+    double mass = 0.0;
+    double momentum = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        mass += p.mass_g[i];
+        momentum += p.mass_g[i] * p.vx[i];
+    }
+    const double delta =
+        (-momentum + std::sqrt(momentum * momentum + 2.0 * mass * energy_erg)) / mass;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        p.vx[i] += delta;
+    }
+}
+
+struct WatchedRun {
+    EnergyWatch energy;
+    std::string failure;
+    std::uint64_t steps = 0;
+    double tolerance_erg = 0.0;
+    std::size_t contacts = 0;
+};
+
+/// Integrates the scene for `steps` steps under the failure watch (stopping
+/// at a failure); `between_checks` runs after every check of the energy rule.
+template <class Action>
+WatchedRun watch(const RestingScene& scene, const PhysicsParameters& physics, std::uint64_t steps,
+                 Action between_checks) {
+    System system(scene.particles, scene.coefficients, scene.dt_s);
+    system.prepare();
+    FailureWatch watcher(system, physics);
+    WatchedRun run;
+    run.tolerance_erg = watcher.binding_tolerance_erg();
+    run.contacts = system.contacts().size();
+    while (system.steps() < steps) {
+        system.step();
+        run.failure = watcher.check(system);
+        if (!run.failure.empty()) {
+            break;
+        }
+        if (system.steps() % FailureWatch::energy_window == 0) {
+            between_checks(system);
+        }
+    }
+    run.energy = watcher.energy();
+    run.steps = system.steps();
+    return run;
+}
+
+WatchedRun watch(const RestingScene& scene, const PhysicsParameters& physics, std::uint64_t steps) {
+    return watch(scene, physics, steps, [](System&) {});
+}
+
+// The literal switch chatters between k_in and k_out on contacts at rest in
+// the upper band and lifts E_low above its running minimum by more than half
+// the tolerance (and by more than the tolerance within one window, the first
+// wave's rule); the clamped switch on the same scene never raises it.
+TEST(ClampedHysteresis, ARestingClusterNeverRaisesElow) {
+    PhysicsParameters physics = paper_profile();
+    const WatchedRun clamped = watch(resting_cluster(physics), physics, 200000);
+    physics.hysteresis = Hysteresis::literal;
+    const WatchedRun literal = watch(resting_cluster(physics), physics, 200000);
+    std::printf("45 monomers, %zu contacts at the start, 2e5 steps; largest rise of E_low above "
+                "its running minimum (within one window): clamped %.3e (%.3e) erg, literal "
+                "%.3e (%.3e) erg; tolerance %.3e erg\n",
+                clamped.contacts, clamped.energy.largest_rise_erg,
+                clamped.energy.largest_window_rise_erg, literal.energy.largest_rise_erg,
+                literal.energy.largest_window_rise_erg, clamped.tolerance_erg);
+    EXPECT_GT(clamped.contacts, 90u);
+    EXPECT_TRUE(clamped.failure.empty()) << clamped.failure;
+    EXPECT_LE(clamped.energy.largest_rise_erg, 0.1 * clamped.tolerance_erg);
+    EXPECT_GT(literal.energy.largest_rise_erg, 0.5 * literal.tolerance_erg);
+}
+
+// Energy injected at a quarter of the tolerance per check window, far below
+// what a window-by-window rule would flag, is caught once it adds up to the
+// tolerance above the running minimum.
+TEST(AccumulatedEnergyRule, CatchesASlowCreep) {
+    const PhysicsParameters physics = paper_profile();
+    const RestingScene scene = resting_pair(physics);
+    const double quarter = 0.25 * watch(scene, physics, 0).tolerance_erg;
+    const WatchedRun run = watch(scene, physics, 40 * FailureWatch::energy_window,
+                                 [quarter](System& system) { inject(system, quarter); });
+    ASSERT_FALSE(run.failure.empty());
+    EXPECT_NE(run.failure.find("running minimum"), std::string::npos) << run.failure;
+    // Four injections (one after each check) reach the tolerance, to rounding;
+    // the fifth exceeds it.
+    EXPECT_GE(run.steps, 5 * FailureWatch::energy_window) << run.failure;
+    EXPECT_LE(run.steps, 6 * FailureWatch::energy_window) << run.failure;
+    EXPECT_LT(run.energy.largest_window_rise_erg, 0.5 * run.tolerance_erg);
+}
+
+// A time step far beyond the stable one (f_dt = 0.8) is caught.
+TEST(AccumulatedEnergyRule, CatchesATooLargeTimeStep) {
+    PhysicsParameters physics = paper_profile();
+    physics.dt_factor = 0.8;
+    const RestingScene scene = resting_cluster(physics);
+    const WatchedRun run = watch(scene, physics, 100 * FailureWatch::energy_window);
+    ASSERT_FALSE(run.failure.empty());
+    std::printf("f_dt = 0.8: caught at step %llu: %s\n", static_cast<unsigned long long>(run.steps),
+                run.failure.c_str());
+}
+
+// physics.md §6.3: ε never falls below the rounding of E_low itself, 64 ulp of
+// the sum of the magnitudes of its terms. With a monomer of 2.5e-8 cm in the
+// scene the smallest pair's 1e-3 |U(h_min)| is ~1e-28 erg, far below the
+// rounding of the terms of two monomers of 1e-5 cm (~7e-27 erg): rises
+// between the two are judged against the floor and pass.
+TEST(AccumulatedEnergyRule, ToleranceHasARoundingFloor) {
+    EXPECT_EQ(energy_tolerance_erg(1.5e-16, 1e-12), 1.5e-16);
+    EXPECT_EQ(energy_tolerance_erg(1e-60, 1e-10), 64.0 * 0x1p-52 * 1e-10);
+    const PhysicsParameters physics = paper_profile();
+    RestingScene scene = resting_pair(physics);
+    scene.particles.add({0, 20.0 * r0, 0}, {}, {}, 2.5e-8, physics.density_g_cm3);
+    const double floor = 64.0 * 0x1p-52 *
+                         std::abs(System(scene.particles, scene.coefficients, scene.dt_s)
+                                      .energy()
+                                      .lower_bound_magnitude());
+    const double per_window = 0.05 * floor;
+    const WatchedRun run = watch(scene, physics, 8 * FailureWatch::energy_window,
+                                 [per_window](System& system) { inject(system, per_window); });
+    std::printf("r_min 2.5e-8 cm: 1e-3 |U(h_min)| = %.3e erg, floor %.3e erg, largest rise %.3e "
+                "erg\n",
+                run.tolerance_erg, floor, run.energy.largest_rise_erg);
+    EXPECT_TRUE(run.failure.empty()) << run.failure;
+    // Without the floor this would have failed.
+    EXPECT_GT(run.energy.largest_rise_erg, run.tolerance_erg);
+}
+
+} // namespace
+} // namespace dustgrow
