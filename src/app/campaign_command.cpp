@@ -6,6 +6,7 @@
 
 #include "dustgrow/archive/campaign_archive.hpp"
 #include "dustgrow/campaign/comm.hpp"
+#include "dustgrow/campaign/ledger.hpp"
 #include "dustgrow/campaign/manifest.hpp"
 #include "dustgrow/campaign/runner.hpp"
 #include "dustgrow/campaign/serialize.hpp"
@@ -14,6 +15,7 @@
 #include "dustgrow/core/time.hpp"
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -25,9 +27,11 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <unistd.h>
+#include <vector>
 
 namespace dustgrow::app {
 
@@ -79,25 +83,30 @@ Manifest load(const std::string& path) {
 double parse_duration(const std::string& text) {
     const auto bad = [&] {
         return InputError("--stop-after", text,
-                          "a duration > 0: SECONDS, Ns, Nm, Nh, Nd or HH:MM:SS");
+                          "a duration > 0: SECONDS, Ns, Nm, Nh, Nd, MM:SS or HH:MM:SS (minutes "
+                          "and seconds 0 to 59)");
     };
     try {
         double seconds = 0.0;
         if (text.find(':') != std::string::npos) {
-            std::size_t start = 0;
-            while (true) {
-                const std::size_t colon = text.find(':', start);
-                const std::string part = text.substr(start, colon - start);
-                std::size_t used = 0;
-                const double v = std::stod(part, &used);
-                if (used != part.size() || v < 0) {
+            std::vector<std::string> parts;
+            std::stringstream stream(text);
+            for (std::string part; std::getline(stream, part, ':');) {
+                parts.push_back(part);
+            }
+            if (text.back() == ':' || parts.size() < 2 || parts.size() > 3) {
+                throw bad();
+            }
+            for (std::size_t k = 0; k < parts.size(); ++k) {
+                const std::string& part = parts[k];
+                if (part.empty() || part.find_first_not_of("0123456789") != std::string::npos) {
+                    throw bad();
+                }
+                const double v = std::stod(part);
+                if (k > 0 && v >= 60.0) {
                     throw bad();
                 }
                 seconds = seconds * 60.0 + v;
-                if (colon == std::string::npos) {
-                    break;
-                }
-                start = colon + 1;
             }
         } else {
             std::size_t used = 0;
@@ -214,8 +223,16 @@ std::string age_text(double then) {
     return text;
 }
 
+/// This machine's host name.
+std::string this_host() {
+    char name[256] = {};
+    ::gethostname(name, sizeof name - 1);
+    return name;
+}
+
 /// The live status if there is one; the state says whether its writer is
-/// still there ("running" from a master not heard of for a minute → "lost").
+/// still there: "running" from a master on this host whose process is gone,
+/// or one not heard of for a minute, is not running.
 std::optional<LiveStatus> read_live(const CampaignPaths& paths) {
     std::ifstream in(paths.live, std::ios::binary);
     if (!in) {
@@ -224,7 +241,10 @@ std::optional<LiveStatus> read_live(const CampaignPaths& paths) {
     const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     try {
         LiveStatus live = decode_live_status(bytes);
-        if (live.state == "running" && unix_now() - live.updated_unix > 60.0) {
+        if (live.state == "running" && live.host == this_host() && live.pid > 0 &&
+            ::kill(static_cast<pid_t>(live.pid), 0) != 0 && errno == ESRCH) {
+            live.state = "not running (master pid " + std::to_string(live.pid) + " gone)";
+        } else if (live.state == "running" && unix_now() - live.updated_unix > 60.0) {
             live.state = "not running (no heartbeat since " + age_text(live.updated_unix) + ")";
         }
         return live;
@@ -233,17 +253,35 @@ std::optional<LiveStatus> read_live(const CampaignPaths& paths) {
     }
 }
 
-/// Counts from the archive alone (no live status): done and failed per group
-/// against the manifest's task list.
-LiveStatus status_from_archive(const CampaignArchive& a) {
+/// Which tasks are finished (and whether failed), by id: from the ledger
+/// when there is one (the commit record, always current), else from the
+/// archive (rewritten from the ledger every few seconds).
+std::map<std::uint64_t, bool> finished_tasks(const CampaignArchive& a, const CampaignPaths& paths) {
+    std::map<std::uint64_t, bool> failed;
+    if (std::filesystem::exists(paths.ledger)) {
+        try {
+            for (const auto& [id, record] : Ledger::read(paths.ledger).results) {
+                failed[id] = record.result.failed;
+            }
+            return failed;
+        } catch (const Error&) {
+            failed.clear(); // unreadable: the archive's view
+        }
+    }
+    for (const ArchivedTask& t : a.tasks) {
+        failed[t.result.task_id] = t.result.failed;
+    }
+    return failed;
+}
+
+/// Counts (no live status): done and failed per group against the manifest's
+/// task list, from `finished` (finished_tasks()).
+LiveStatus status_from_records(const CampaignArchive& a,
+                               const std::map<std::uint64_t, bool>& finished) {
     LiveStatus s;
     s.campaign = a.header.campaign_name;
     s.state = "not running";
     s.updated_unix = a.updated_unix;
-    std::map<std::uint64_t, const ArchivedTask*> finished;
-    for (const ArchivedTask& t : a.tasks) {
-        finished[t.result.task_id] = &t;
-    }
     std::map<GroupKey, LiveStatus::Group> groups;
     try {
         const Manifest m = parse_archived_manifest(a.header.manifest_text, a.header.manifest_source,
@@ -253,7 +291,7 @@ LiveStatus status_from_archive(const CampaignArchive& a) {
             ++g.total;
             const auto f = finished.find(t.id);
             if (f != finished.end()) {
-                ++(f->second->result.failed ? g.failed : g.done);
+                ++(f->second ? g.failed : g.done);
             }
         }
     } catch (const Error&) {
@@ -276,6 +314,40 @@ LiveStatus status_from_archive(const CampaignArchive& a) {
         if (t.result.failed) {
             s.failures.push_back(task_id_text(t.result.task_id) + ": " + t.result.failure_reason);
         }
+    }
+    return s;
+}
+
+/// The counts of `records` (from the ledger: the truth) with what only the
+/// live status knows: the master's state and identity, its workers and the
+/// tasks in flight (only while it runs), the throughput.
+LiveStatus merge_live(LiveStatus records, const LiveStatus& live) {
+    LiveStatus s = records;
+    s.state = live.state;
+    s.host = live.host;
+    s.pid = live.pid;
+    s.ranks = live.ranks;
+    s.started_unix = live.started_unix;
+    s.updated_unix = live.updated_unix;
+    s.run_now = live.run_now;
+    s.failures = records.failures.size() >= live.failures.size() ? records.failures : live.failures;
+    if (live.state != "running") {
+        return s; // nothing is in flight
+    }
+    s.throughput_per_hour = live.throughput_per_hour;
+    s.eta_s = live.eta_s;
+    s.workers = live.workers;
+    s.running = 0;
+    s.pending = 0;
+    for (LiveStatus::Group& g : s.groups) {
+        for (const LiveStatus::Group& l : live.groups) {
+            if (l.label == g.label) {
+                g.running = std::min(l.running, g.total - g.done - g.failed);
+            }
+        }
+        g.pending = g.total - g.done - g.failed - g.running;
+        s.running += g.running;
+        s.pending += g.pending;
     }
     return s;
 }
@@ -342,11 +414,9 @@ int run_status(const CampaignOptions& o) {
     while (true) {
         const CampaignArchive a = read_campaign_archive(o.archive);
         const Summary summary = summary_of(a);
-        LiveStatus s = status_from_archive(a);
+        LiveStatus s = status_from_records(a, finished_tasks(a, paths));
         if (const std::optional<LiveStatus> live = read_live(paths)) {
-            const std::vector<std::string> failures = s.failures;
-            s = *live;
-            s.failures = failures.size() > s.failures.size() ? failures : s.failures;
+            s = merge_live(std::move(s), *live);
         }
         const std::vector<std::string> ids = recorded_jobs(o.archive);
         std::string unreachable;

@@ -30,7 +30,7 @@ const std::map<std::string, std::string>& option_names() {
         {"radius_1_cm", "--r1-cm"},     {"radius_2_cm", "--r2-cm"},
         {"speed_cm_s", "--speed-cm-s"}, {"impact_parameter_cm", "--impact-parameter-cm"},
         {"gap_cm", "--gap-cm"},         {"time_s", "--time-s"},
-        {"threads", "--threads"},
+        {"threads", "--threads"},       {"max_steps", "--max-steps"},
     };
     return names;
 }
@@ -59,6 +59,7 @@ std::string to_json(const TwoBodyResult& r, const PhysicsParameters& knobs) {
     o.string("profile", profile_name(knobs))
         .number("dt_factor", knobs.dt_factor)
         .string("hysteresis", to_string(knobs.hysteresis))
+        .string("friction", to_string(knobs.friction))
         .number("dt_s", r.dt_s)
         .integer("steps", static_cast<long long>(r.steps))
         .number("k_in_dyn_cm", r.k_in_dyn_cm)
@@ -96,6 +97,10 @@ CommandAction add_collide_command(CLI::App& app) {
     add_profile_option(*cmd, options->profile);
     cmd->add_option("--threads", s.threads, "OpenMP threads of the force loop")
         ->capture_default_str();
+    cmd->add_option("--max-steps", s.max_steps,
+                    "refuse a collision that could take more integration steps (it cannot finish "
+                    "in reasonable time)")
+        ->capture_default_str();
     cmd->add_flag("--json", options->json, "print one JSON object instead of a table");
 
     return [options, cmd]() -> int {
@@ -113,9 +118,10 @@ CommandAction add_collide_command(CLI::App& app) {
             if (options->json) {
                 std::printf("%s\n", to_json(result, k).c_str());
             } else {
-                std::printf("profile %s (dt_factor %s), %s hysteresis\n",
+                std::printf("profile %s (dt_factor %s), %s hysteresis, %s friction\n",
                             std::string(profile_name(k)).c_str(), format_exact(k.dt_factor).c_str(),
-                            std::string(to_string(k.hysteresis)).c_str());
+                            std::string(to_string(k.hysteresis)).c_str(),
+                            std::string(to_string(k.friction)).c_str());
                 print_table(result);
             }
             return static_cast<int>(exit_ok);

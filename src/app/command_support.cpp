@@ -4,7 +4,9 @@
 #include "commands.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
+#include <system_error>
 
 namespace dustgrow::app {
 
@@ -28,6 +30,7 @@ const std::map<std::string, std::string>& physics_option_names() {
         {"approach_tolerance", "--approach-tolerance"},
         {"profile", "--profile"},
         {"hysteresis", "--hysteresis"},
+        {"friction", "--friction"},
     };
     return names;
 }
@@ -75,6 +78,30 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
            "loading surplus never more than stops the approach within one step) or literal (the "
            "paper's switch stepped as written; to measure what the clamp changes)")
         ->check(CLI::IsMember({"clamped", "literal"}));
+    cmd.add_option_function<std::string>(
+           "--friction", [&p](const std::string& text) { p.friction = parse_friction(text); },
+           "discrete form of sliding and rolling friction: clamped (the default: the friction "
+           "never more than stops a slip within one step) or literal (a fixed magnitude that "
+           "overshoots slow slips and chatters; to measure what the clamp changes)")
+        ->check(CLI::IsMember({"clamped", "literal"}));
+}
+
+CLI::Option* add_seed_option(CLI::App& cmd, const std::string& flag, std::uint64_t& seed,
+                             const std::string& help) {
+    const std::string range = "[0, 18446744073709551615] (a decimal integer)";
+    return cmd.add_option_function<std::string>(
+        flag,
+        [&seed, flag, range](const std::string& text) {
+            std::uint64_t value = 0;
+            const char* end = text.data() + text.size();
+            const auto [at, error] = std::from_chars(text.data(), end, value);
+            if (text.empty() || text.front() == '+' || error != std::errc() || at != end) {
+                throw CLI::ValidationError(flag, flag + " = " + text +
+                                                     " is outside the allowed range " + range);
+            }
+            seed = value;
+        },
+        help + "; " + range + " (default " + std::to_string(seed) + ")");
 }
 
 void add_profile_option(CLI::App& cmd, std::string& profile) {

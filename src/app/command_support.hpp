@@ -19,6 +19,11 @@ namespace dustgrow::app {
 /// --stable-time-s, --vdw-cutoff-radii, --approach-tolerance).
 void add_physics_options(CLI::App& command, PhysicsParameters& physics);
 
+/// Adds a seed option: a decimal integer in [0, 2^64 − 1], nothing else (no
+/// sign, no wrap-around, no saturation); the error names the value and range.
+CLI::Option* add_seed_option(CLI::App& command, const std::string& flag, std::uint64_t& seed,
+                             const std::string& help);
+
 /// Adds --profile paper|fast (default paper).
 void add_profile_option(CLI::App& command, std::string& profile);
 

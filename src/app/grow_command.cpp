@@ -44,6 +44,7 @@ struct GrowOptions {
     std::uint32_t checkpoint_every = 1;
     double checkpoint_interval_s = 60.0;
     std::uint32_t stop_after_collisions = 0;
+    std::uint64_t max_steps = default_max_steps;
 };
 
 const std::map<std::string, std::string>& option_names() {
@@ -55,6 +56,7 @@ const std::map<std::string, std::string>& option_names() {
         {"relax", "--no-relax"},
         {"threads", "--threads"},
         {"checkpoint_every", "--checkpoint-every"},
+        {"max_steps", "--max-steps"},
     };
     return names;
 }
@@ -86,6 +88,13 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
     p.method = parse_growth_method(o.method);
     p.distribution = parse_radius_distribution(o.distribution);
     p.relax = !o.no_relax;
+    if (o.no_relax && p.method == GrowthMethod::collision) {
+        std::fprintf(stderr,
+                     "%s: --no-relax is for --method sticking only: a growth by collisions "
+                     "always ends with its relaxation (physics.md §7)\n",
+                     name.c_str());
+        return exit_bad_input;
+    }
     resolve_profile(cmd, o.profile, p.physics);
     validate(p);
     if (o.threads < 1) {
@@ -151,10 +160,10 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
         const PhysicsParameters& k = state.parameters.physics;
         spdlog::info("profile {}: dt_factor {}, settle_energy_fraction {}, min_contact_time_s {}, "
                      "stable_time_s {}, vdw_cutoff_radii {}, approach_tolerance {}; model revision "
-                     "{}, {} hysteresis",
+                     "{}, {} hysteresis, {} friction",
                      profile_name(k), k.dt_factor, k.settle_energy_fraction, k.min_contact_time_s,
                      k.stable_time_s, k.vdw_cutoff_radii, k.approach_tolerance, k.model_revision,
-                     to_string(k.hysteresis));
+                     to_string(k.hysteresis), to_string(k.friction));
     }
     RunProvenance provenance;
     provenance.threads = o.threads;
@@ -194,12 +203,31 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
                          s.collisions_total(), clock_text(elapsed).c_str(),
                          clock_text(remaining).c_str());
             std::fflush(stderr);
+        } else if (s.parameters.method == GrowthMethod::sticking) {
+            // No dynamics: a line per tenth of the growth, not per monomer.
+            const std::uint32_t total = s.collisions_total();
+            const std::uint32_t tenth = std::max<std::uint32_t>(1, total / 10);
+            if (done % tenth == 0 || done == total) {
+                spdlog::info("sticking: {}/{} monomers added, elapsed {}", done, total,
+                             clock_text(elapsed));
+            }
         } else {
             spdlog::info("collision {}/{}: r_p {:.4g} cm, v {:.4g} cm/s, misses {}, ejections {}, "
                          "dt retries {}, {} steps (+{} retried, +{} discarded), {:.2f} s",
                          done, s.collisions_total(), r.projectile_radius_cm, r.speed_cm_s, r.misses,
                          r.ejections, r.dt_retries, r.steps, r.retried_steps, r.discarded_steps,
                          r.wall_s);
+        }
+    };
+    control.max_steps = o.max_steps;
+    control.on_event = [&](std::uint32_t index, const std::string& event) {
+        const std::string what =
+            index == 0 ? std::string("final relaxation") : "collision " + std::to_string(index);
+        if (terminal) {
+            std::fprintf(stderr, "\r[grow] %s: %s\033[K", what.c_str(), event.c_str());
+            std::fflush(stderr);
+        } else {
+            spdlog::info("{}: {}", what, event);
         }
     };
     control.on_retry = [](std::uint32_t index, std::uint32_t halvings, std::uint64_t steps,
@@ -296,7 +324,7 @@ CommandAction add_grow_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--n-monomers", p.n_monomers, "final number of monomers, >= 2")
         ->capture_default_str();
-    cmd->add_option("--seed", p.seed, "random seed")->capture_default_str();
+    add_seed_option(*cmd, "--seed", p.seed, "random seed");
     cmd->add_option("--out", o.out,
                     "output file: FILE.h5, or FILE.txt (x y z r in cm, with "
                     "the full record in FILE.txt.h5)")
@@ -321,6 +349,10 @@ CommandAction add_grow_command(CLI::App& app) {
     cmd->add_flag("--resume", o.resume, "continue the growth in --out (same options)");
     cmd->add_option("--stop-after-collisions", o.stop_after_collisions,
                     "stop cleanly (resumable, exit status 3) once K collisions are done");
+    cmd->add_option("--max-steps", o.max_steps,
+                    "refuse a collision or relaxation that would take more integration steps "
+                    "(it cannot finish in reasonable time)")
+        ->capture_default_str();
     return [options, cmd]() -> int {
         if (!cmd->parsed()) {
             return -1;

@@ -7,6 +7,7 @@
 #include "dustgrow/archive/aggregate_file.hpp"
 #include "dustgrow/metrics/metrics.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -26,6 +27,7 @@ struct MeasureOptions {
     bool json = false;
     bool csv = false;
     bool allow_checkpoints = false;
+    bool allow_overlaps = false;
 };
 
 const std::map<std::string, std::string>& option_names() {
@@ -48,7 +50,12 @@ std::vector<Metric> parse_list(const std::string& text) {
     std::stringstream stream(text);
     for (std::string name; std::getline(stream, name, ',');) {
         if (!name.empty()) {
-            out.push_back(parse_metric(name));
+            const Metric m = parse_metric(name);
+            if (std::find(out.begin(), out.end(), m) != out.end()) {
+                throw InputError("metrics", text,
+                                 "each metric at most once (" + name + " is listed twice)");
+            }
+            out.push_back(m);
         }
     }
     if (out.empty()) {
@@ -159,6 +166,17 @@ int run_measure(MeasureOptions& o) {
             }
             sets.push_back({file, MonomerSet{a.positions_cm, a.radii_cm}});
             validate(sets.back().second);
+            if (!o.allow_overlaps) {
+                try {
+                    require_physical_overlaps(sets.back().second);
+                } catch (const InputError& e) {
+                    std::fprintf(stderr,
+                                 "%s: %s: %s; no growth produces such an aggregate: pass "
+                                 "--allow-overlaps to measure it anyway\n",
+                                 name.c_str(), file.c_str(), e.what());
+                    return exit_bad_input;
+                }
+            }
         } catch (const Error& e) {
             std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
             return exit_bad_input;
@@ -256,9 +274,12 @@ CommandAction add_measure_command(CLI::App& app) {
     cmd->add_option("--contact-tolerance", o.knobs.contact_tolerance,
                     "anc: spheres touch when d <= (r_i + r_j)(1 + tolerance)")
         ->capture_default_str();
-    cmd->add_option("--seed", o.knobs.seed, "seed of the p_gcs directions")->capture_default_str();
+    add_seed_option(*cmd, "--seed", o.knobs.seed, "seed of the p_gcs directions");
     cmd->add_flag("--allow-checkpoints", o.allow_checkpoints,
                   "also measure unfinished (growing or relaxing) dustgrow files");
+    cmd->add_flag("--allow-overlaps", o.allow_overlaps,
+                  "also measure aggregates no growth produces (two monomers overlapping by "
+                  "more than 0.5 r_min, coincident centres): foreign data");
     cmd->add_flag("--json", o.json, "a JSON list, one object per file");
     cmd->add_flag("--csv", o.csv, "CSV, one row per file");
     return [options, cmd]() -> int {

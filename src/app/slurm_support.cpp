@@ -97,7 +97,64 @@ double stop_after_for(double walltime_s) {
     return walltime_s >= 1200.0 ? walltime_s - 240.0 : 0.8 * walltime_s;
 }
 
+namespace {
+
+bool only(const std::string& text, const std::string& allowed) {
+    for (const char c : text) {
+        const bool alphanumeric =
+            (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
+        if (!alphanumeric && allowed.find(c) == std::string::npos) {
+            return false;
+        }
+    }
+    return true;
+}
+
+} // namespace
+
+bool safe_in_sbatch_line(const std::string& path) {
+    return !path.empty() && only(path, "/._-+@%,=:~");
+}
+
+void validate(const SubmitOptions& o) {
+    const auto name = [](const char* option, const std::string& value, bool list) {
+        const bool ok = only(value, list ? "_.-," : "_.-") &&
+                        (!list || (value.front() != ',' && value.back() != ',' &&
+                                   value.find(",,") == std::string::npos));
+        if (!value.empty() && !ok) {
+            throw InputError(option, "'" + value + "'",
+                             std::string("a SLURM name: letters, digits, '_', '.' and '-'") +
+                                 (list ? ", several separated by ','" : ""));
+        }
+    };
+    name("--partition", o.partition, true);
+    name("--account", o.account, false);
+    name("--qos", o.qos, false);
+    if (o.mpi.empty() || !only(o.mpi, "_")) {
+        throw InputError("--mpi", "'" + o.mpi + "'",
+                         "an srun --mpi plugin name (letters, digits and '_', e.g. pmix, pmi2)");
+    }
+    if (o.time.empty() || !only(o.time, ":-") ||
+        o.time.find_first_not_of("0123456789:-") != std::string::npos) {
+        throw InputError("--time", "'" + o.time + "'",
+                         "MINUTES, MM:SS, HH:MM:SS or D-HH:MM:SS, > 0");
+    }
+    parse_walltime(o.time);
+}
+
 std::string render_sbatch(const SubmitOptions& o) {
+    validate(o);
+    std::string job_name = "dustgrow-" + o.campaign_name;
+    for (char& c : job_name) {
+        if (!only(std::string(1, c), "_.-")) {
+            c = '_';
+        }
+    }
+    // The log beside the archive when its path can stand in an #SBATCH line;
+    // else in the directory sbatch runs in (sbatch reads those lines itself,
+    // without a shell, so they cannot be quoted).
+    const std::string log =
+        safe_in_sbatch_line(o.archive) ? o.archive + ".slurm-%j.log" : job_name + ".slurm-%j.log";
     std::string extra;
     if (!o.partition.empty()) {
         extra += "#SBATCH --partition=" + o.partition + "\n";
@@ -109,12 +166,12 @@ std::string render_sbatch(const SubmitOptions& o) {
         extra += "#SBATCH --qos=" + o.qos + "\n";
     }
     const std::map<std::string, std::string> values = {
-        {"JOB_NAME", "dustgrow-" + o.campaign_name},
+        {"JOB_NAME", job_name},
         {"NODES", std::to_string(o.nodes)},
         {"NTASKS_PER_NODE", std::to_string(o.ntasks_per_node)},
         {"CPUS_PER_TASK", std::to_string(o.cpus_per_task)},
         {"TIME", o.time},
-        {"LOG", o.archive + ".slurm-%j.log"},
+        {"LOG", log},
         {"EXTRA_SBATCH", extra},
         {"WORKDIR", shell_quote(o.workdir)},
         {"MPI", o.mpi},

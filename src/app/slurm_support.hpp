@@ -35,7 +35,20 @@ double parse_walltime(const std::string& text);
 /// comes 300 s before), or 80 % of walltimes under 20 minutes.
 double stop_after_for(double walltime_s);
 
+/// Throws InputError naming the first value that cannot go into a job
+/// script as it is: partition, account and QOS names, the walltime and the
+/// srun --mpi plugin must be what SLURM accepts (letters, digits, '_', '.',
+/// '-'; partitions comma-separated; the walltime of digits, ':' and '-').
+/// Paths need no check: the script quotes every path it runs with.
+void validate(const SubmitOptions& options);
+
+/// Whether a path can stand unquoted in an #SBATCH line (which sbatch, not
+/// the shell, reads): letters, digits and / . _ - + @ % , = : ~ only.
+bool safe_in_sbatch_line(const std::string& path);
+
 /// The job script (slurm/campaign.sbatch.in with the options filled in).
+/// Calls validate(); the job name is the campaign name with every character
+/// outside [A-Za-z0-9_.-] replaced by '_'.
 std::string render_sbatch(const SubmitOptions& options);
 
 /// Writes the script beside the archive and submits it J times (the later

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -120,6 +121,7 @@ void write_parameters(const hdf5::File& f, const GrowthParameters& p) {
     hdf5::set_attribute(f, g, "vdw_cutoff_radii", x.vdw_cutoff_radii);
     hdf5::set_attribute(f, g, "approach_tolerance", x.approach_tolerance);
     hdf5::set_attribute(f, g, "hysteresis", std::string(to_string(x.hysteresis)));
+    hdf5::set_attribute(f, g, "friction", std::string(to_string(x.friction)));
     hdf5::set_attribute(f, g, "model_revision", static_cast<std::uint64_t>(x.model_revision));
     hdf5::set_attribute(f, g, "profile", std::string(profile_name(x)));
     hdf5::set_attribute(f, g, "canonical_text", canonical_text(p));
@@ -168,12 +170,16 @@ GrowthParameters read_parameters(const hdf5::File& f) {
                            ? static_cast<std::uint32_t>(hdf5::get_u64(f, g, "model_revision"))
                            : 1U;
     x.hysteresis = Hysteresis::literal;
-    if (hdf5::has_attribute(f, g, "hysteresis")) {
-        try {
+    x.friction = Friction::literal;
+    try {
+        if (hdf5::has_attribute(f, g, "hysteresis")) {
             x.hysteresis = parse_hysteresis(hdf5::get_string(f, g, "hysteresis"));
-        } catch (const InputError& e) {
-            throw ArchiveError(f.path + ": /parameters: " + e.what());
         }
+        if (hdf5::has_attribute(f, g, "friction")) {
+            x.friction = parse_friction(hdf5::get_string(f, g, "friction"));
+        }
+    } catch (const InputError& e) {
+        throw ArchiveError(f.path + ": /parameters: " + e.what());
     }
     if (hdf5::get_u64(f, g, "task_identity") != task_identity(p)) {
         throw ArchiveError(f.path + ": /parameters do not match their task identity (corrupt)");
@@ -389,8 +395,13 @@ GrowthPhase parse_phase(const hdf5::File& f, const std::string& text) {
 }
 
 void check_is_dustgrow(const hdf5::File& f) {
-    if (!hdf5::has_attribute(f, "/", "format") ||
-        hdf5::get_string(f, "/", "format") != aggregate_format_name) {
+    std::string format;
+    try {
+        format = hdf5::has_attribute(f, "/", "format") ? hdf5::get_string(f, "/", "format") : "";
+    } catch (const ArchiveError&) {
+        format.clear(); // a format attribute that is no string: not ours either
+    }
+    if (format != aggregate_format_name) {
         throw ArchiveError(f.path + ": not a dustgrow aggregate file (no format attribute '" +
                            aggregate_format_name + "')");
     }
@@ -660,11 +671,29 @@ void add_sphere(Aggregate& a, const std::string& path, long long number, const d
     a.radii_cm.push_back(v[3]);
 }
 
+/// Throws unless the bytes are text (no NUL, no control characters but tab,
+/// newline and carriage return): a damaged or foreign binary file is named as
+/// such instead of being parsed line by line.
+void require_text(const std::string& path, const std::string& bytes) {
+    for (std::size_t k = 0; k < bytes.size(); ++k) {
+        const auto c = static_cast<unsigned char>(bytes[k]);
+        if (c < 0x20 && c != '\t' && c != '\n' && c != '\r') {
+            throw ArchiveError(path + ": not an aggregate file: binary content at byte " +
+                               std::to_string(k) +
+                               " (neither an HDF5 file, whose signature it lacks, nor text 'x y "
+                               "z r'; a damaged dustgrow file?)");
+        }
+    }
+}
+
 Aggregate load_text(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) {
+    std::ifstream file(path, std::ios::binary);
+    if (!file) {
         throw ArchiveError(path + ": cannot open: " + std::strerror(errno));
     }
+    const std::string bytes{std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+    require_text(path, bytes);
+    std::istringstream in(bytes);
     Aggregate a;
     a.format = "text";
     std::string line;
@@ -679,7 +708,13 @@ Aggregate load_text(const std::string& path) {
             char* end = nullptr;
             errno = 0;
             v[k] = std::strtod(cursor, &end);
-            if (end == cursor || errno == ERANGE) {
+            if (end != cursor && errno == ERANGE) {
+                throw ArchiveError(path + ": line " + std::to_string(number) + ": '" +
+                                   std::string(cursor, static_cast<const char*>(end)) +
+                                   "' is outside the range of a double (magnitudes up to about "
+                                   "1.8e308, or a non-zero value below 2.2e-308)");
+            }
+            if (end == cursor) {
                 throw ArchiveError(path + ": line " + std::to_string(number) +
                                    ": expected 4 numbers 'x y z r' (cm), got '" + line + "'");
             }

@@ -54,7 +54,7 @@ void write_task(const hdf5::File& f, const ArchivedTask& t) {
     hdf5::set_attribute(f, g, "discarded_steps", r.discarded_steps);
     hdf5::set_attribute(f, g, "growth_wall_s", r.growth_wall_s);
     hdf5::set_attribute(f, g, "metrics_wall_s", r.metrics_wall_s);
-    hdf5::set_attribute(f, g, "crash_retries", static_cast<std::uint64_t>(r.crash_retries));
+    hdf5::set_attribute(f, g, "stalls", static_cast<std::uint64_t>(r.stalls));
     hdf5::set_attribute(f, g, "resumes", static_cast<std::uint64_t>(r.resumes));
     const hsize_t n = r.radii_cm.size();
     if (n > 0) { // none for a failed task
@@ -262,7 +262,9 @@ CampaignArchive read_campaign_archive(const std::string& path) {
         }
         r.growth_wall_s = hdf5::get_double(f, g, "growth_wall_s");
         r.metrics_wall_s = hdf5::get_double(f, g, "metrics_wall_s");
-        r.crash_retries = static_cast<std::uint32_t>(hdf5::get_u64(f, g, "crash_retries"));
+        // "crash_retries" in the first wave's archives.
+        r.stalls = static_cast<std::uint32_t>(
+            hdf5::get_u64(f, g, hdf5::has_attribute(f, g, "stalls") ? "stalls" : "crash_retries"));
         r.resumes = static_cast<std::uint32_t>(hdf5::get_u64(f, g, "resumes"));
         if (hdf5::exists(f, g + "/radii_cm")) {
             r.positions_cm = hdf5::read_doubles(f, g + "/positions_cm");

@@ -2,14 +2,34 @@
 #include "hdf5_support.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <mutex>
 
 namespace dustgrow::hdf5 {
 
 namespace {
 
+/// ": <strerror>" when the last system call failed for a reason a user can act
+/// on (a full disk or quota, an I/O error, a read-only file system), else "":
+/// HDF5's own messages do not say why a write failed.
+std::string system_reason() {
+    const int code = errno;
+    switch (code) {
+    case ENOSPC:
+    case EDQUOT:
+    case EIO:
+    case EFBIG:
+    case EROFS:
+    case EACCES:
+        return std::string(": ") + std::strerror(code);
+    default:
+        return {};
+    }
+}
+
 [[noreturn]] void fail(const File& file, const std::string& what) {
-    throw ArchiveError(file.path + ": " + what);
+    throw ArchiveError(file.path + ": " + what + system_reason());
 }
 
 Handle check(hid_t id, Handle::Closer closer, const File& file, const std::string& what) {
@@ -42,6 +62,7 @@ void write_dataset(const File& file, const std::string& name, hid_t file_type, h
     for (const hsize_t d : dims) {
         count *= d;
     }
+    errno = 0;
     if (count > 0 && H5Dwrite(set.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
         fail(file, "cannot write dataset " + name);
     }
@@ -132,10 +153,11 @@ void quiet() {
 
 void Handle::close(const std::string& what) {
     if (id_ >= 0 && closer_ != nullptr) {
+        errno = 0;
         const herr_t status = closer_(id_);
         id_ = H5I_INVALID_HID;
         if (status < 0) {
-            throw ArchiveError(what);
+            throw ArchiveError(what + system_reason());
         }
     }
 }
@@ -360,8 +382,24 @@ std::int64_t get_i64(const File& file, const std::string& object, const std::str
 std::string get_string(const File& file, const std::string& object, const std::string& name) {
     const Handle attribute = open_attribute(file, object, name);
     const Handle type(H5Aget_type(attribute.get()), H5Tclose);
-    if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0) {
-        fail(file, "attribute " + object + "@" + name + " is not a fixed-length string");
+    if (H5Tget_class(type.get()) != H5T_STRING) {
+        fail(file, "attribute " + object + "@" + name + " is not a string");
+    }
+    if (H5Tis_variable_str(type.get()) > 0) {
+        // What h5py and other writers use; dustgrow writes fixed-length ones.
+        const Handle space(H5Aget_space(attribute.get()), H5Sclose);
+        if (H5Sget_simple_extent_npoints(space.get()) != 1) {
+            fail(file, "attribute " + object + "@" + name + " is not a single string");
+        }
+        const Handle memory(H5Tcopy(H5T_C_S1), H5Tclose);
+        H5Tset_size(memory.get(), H5T_VARIABLE);
+        char* text = nullptr;
+        if (H5Aread(attribute.get(), memory.get(), &text) < 0) {
+            fail(file, "cannot read attribute " + object + "@" + name);
+        }
+        std::string value = text != nullptr ? text : "";
+        H5free_memory(text);
+        return value;
     }
     const std::size_t size = H5Tget_size(type.get());
     std::string value(size, '\0');

@@ -46,7 +46,7 @@ struct Flight {
 
 void end_unclean(LedgerState& state, std::uint64_t id, Flight& f) {
     if (f.flying) {
-        ++(f.progressed ? state.interruptions[id] : state.crashes[id]);
+        ++(f.progressed ? state.interruptions[id] : state.stalls[id]);
     }
     f = {};
 }

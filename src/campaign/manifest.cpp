@@ -467,7 +467,7 @@ void read_campaign(const Reader& in, const toml::table* table, Manifest& m) {
             in.not_allowed(*node, "campaign.archive", "\"\"", "a non-empty path");
         }
     }
-    m.retries = 2;
+    m.retries = 5;
     if (const toml::node* node = table->get("retries")) {
         m.retries = static_cast<std::uint32_t>(
             in.integer_in(*node, "campaign.retries", 0, 100, "[0, 100]"));
@@ -480,7 +480,7 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
     if (table == nullptr) {
         return;
     }
-    std::vector<std::string_view> keys = {"profile", "hysteresis"};
+    std::vector<std::string_view> keys = {"profile", "hysteresis", "friction"};
     for (const PhysicsField& f : physics_fields) {
         keys.push_back(f.name);
     }
@@ -500,6 +500,10 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
         constexpr std::string_view switches[] = {"clamped", "literal"};
         m.physics.hysteresis =
             parse_hysteresis(switches[in.choice(*node, "physics.hysteresis", switches)]);
+    }
+    if (const toml::node* node = table->get("friction")) {
+        constexpr std::string_view forms[] = {"clamped", "literal"};
+        m.physics.friction = parse_friction(forms[in.choice(*node, "physics.friction", forms)]);
     }
     // What is recorded: "paper" or "fast" when the knobs are exactly that
     // profile's, "custom" otherwise.
@@ -729,6 +733,7 @@ Manifest parse_archived_manifest(std::string_view text, std::string_view source,
     m.physics.model_revision = model_revision_of(physics_text);
     if (m.physics.model_revision == 1) {
         m.physics.hysteresis = Hysteresis::literal;
+        m.physics.friction = Friction::literal;
     }
     return m;
 }
@@ -743,6 +748,7 @@ std::string campaign_physics_text(const Manifest& manifest) {
     // are then refused with the revision named).
     out += "model_revision = " + std::to_string(manifest.physics.model_revision) + "\n";
     out += "hysteresis = " + std::string(to_string(manifest.physics.hysteresis)) + "\n";
+    out += "friction = " + std::string(to_string(manifest.physics.friction)) + "\n";
     out += canonical_text(manifest.metric_options);
     out += "metrics = ";
     for (std::size_t i = 0; i < manifest.metrics.size(); ++i) {

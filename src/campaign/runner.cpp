@@ -431,6 +431,15 @@ struct WorkerView {
     double heartbeat_unix = 0.0;
 };
 
+/// A result of the first rule for crashes, which counted every job death
+/// before a task's first checkpoint as its worker's crash and failed innocent
+/// tasks after repeated master kills: such tasks are run again.
+bool failed_by_the_old_crash_rule(const LedgerState& state, std::uint64_t id) {
+    const auto found = state.results.find(id);
+    return found != state.results.end() && found->second.result.failed &&
+           found->second.result.failure_reason.rfind("its worker crashed ", 0) == 0;
+}
+
 class Master {
 public:
     Master(const Manifest& manifest, const CampaignRunOptions& options, Comm& comm,
@@ -595,6 +604,12 @@ std::string Master::prepare() {
                    "); nothing was run and the archive is untouched: restore the "
                    "manifest or give another --archive";
         }
+        if (stored.header.campaign_name != manifest_.name) {
+            return paths_.archive + " holds the campaign '" + stored.header.campaign_name +
+                   "', the manifest names '" + manifest_.name +
+                   "'; nothing was run and the archive is untouched: give the manifest its "
+                   "name back, or another --archive";
+        }
         if (!have_ledger) {
             return paths_.archive + " has no ledger (" + paths_.ledger +
                    " is missing), so it cannot be extended safely; it is left untouched: "
@@ -609,6 +624,11 @@ std::string Master::prepare() {
                    difference +
                    "); nothing was run: restore the manifest or give another "
                    "--archive";
+        }
+        if (!stored.campaign_name.empty() && stored.campaign_name != manifest_.name) {
+            return paths_.ledger + " records the campaign '" + stored.campaign_name +
+                   "', the manifest names '" + manifest_.name +
+                   "'; nothing was run: give the manifest its name back, or another --archive";
         }
     }
     if (std::string refused = acquire_lock(); !refused.empty()) {
@@ -626,26 +646,33 @@ std::string Master::prepare() {
     ledger_->record_run(manifest_.text, manifest_.source, comm_.size());
     std::filesystem::create_directories(paths_.checkpoints);
 
-    // Tasks that crashed their worker too often are failed now.
+    // Tasks in flight whenever the job died, without checkpoint progress,
+    // more often than `retries` are failed now: a task that ends the job every
+    // time cannot loop for ever. (A master cannot tell a task that kills the
+    // job from a job killed from outside, so only stalls count, never
+    // interruptions after progress.)
     for (const Task& t : tasks_) {
-        if (ledger_->state().results.count(t.id) > 0) {
+        if (!failed_by_the_old_crash_rule(ledger_->state(), t.id) &&
+            ledger_->state().results.count(t.id) > 0) {
             continue;
         }
-        const auto crashes = ledger_->state().crashes.find(t.id);
-        if (crashes != ledger_->state().crashes.end() && crashes->second > manifest_.retries) {
+        const auto stalls = ledger_->state().stalls.find(t.id);
+        if (stalls != ledger_->state().stalls.end() && stalls->second > manifest_.retries) {
             TaskResult r;
             r.task_id = t.id;
             r.failed = true;
-            r.crash_retries = crashes->second;
-            r.failure_reason =
-                "its worker crashed " + std::to_string(crashes->second) +
-                " times while running it (retries = " + std::to_string(manifest_.retries) + ")";
+            r.stalls = stalls->second;
+            r.failure_reason = "the campaign's job died " + std::to_string(stalls->second) +
+                               " times while this task ran, each time before its first "
+                               "checkpoint (retries = " +
+                               std::to_string(manifest_.retries) + "): it may be what ends the job";
             ledger_->record_finished({t.coordinates, t.growth.seed, canonical_text(t), r});
         }
     }
     std::vector<const Task*> pending;
     for (const Task& t : tasks_) {
-        if (ledger_->state().results.count(t.id) == 0) {
+        if (ledger_->state().results.count(t.id) == 0 ||
+            failed_by_the_old_crash_rule(ledger_->state(), t.id)) {
             pending.push_back(&t);
         }
     }
@@ -693,13 +720,13 @@ void Master::started(const Task& task, int rank) {
 
 void Master::checkpoint(std::uint64_t id, const std::string& image, std::uint32_t collisions) {
     write_file_atomically(checkpoint_path(id), image);
-    ledger_->record_progress(id, collisions); // progress: a later crash costs no retry
+    ledger_->record_progress(id, collisions); // progress: a later job death costs no retry
 }
 
 void Master::finished(TaskResult result, int rank) {
     const Task& task = *by_id_.at(result.task_id);
-    const auto crashes = ledger_->state().crashes.find(task.id);
-    result.crash_retries = crashes == ledger_->state().crashes.end() ? 0 : crashes->second;
+    const auto stalls = ledger_->state().stalls.find(task.id);
+    result.stalls = stalls == ledger_->state().stalls.end() ? 0 : stalls->second;
     const TaskRecord record{task.coordinates, task.growth.seed, canonical_text(task), result};
     ledger_->record_finished(record); // durable from here on
     std::remove(checkpoint_path(task.id).c_str());
@@ -895,7 +922,10 @@ void Master::run_inline() {
         const std::uint64_t id = task.id;
         const std::uint32_t resumes = resumes_of(id);
         started(task, 0);
-        TaskRunControl control = task_control(options_, manifest_.trajectory, stop_);
+        // The live status, the lock and the archive are kept up to date while
+        // the task runs (also while it measures, which reports no collisions).
+        TaskRunControl control =
+            task_control(options_, manifest_.trajectory, stop_, [this] { maintain(false); });
         control.checkpoint = [&](const std::string& image, std::uint32_t collisions) {
             checkpoint(id, image, collisions);
             maintain(false);

@@ -51,7 +51,7 @@ void encode(ByteWriter& out, const TaskResult& r) {
     out.u64(r.steps);
     out.f64(r.growth_wall_s);
     out.f64(r.metrics_wall_s);
-    out.u32(r.crash_retries);
+    out.u32(r.stalls);
     out.u32(r.resumes);
     out.u64(r.trajectory.size());
     for (const Snapshot& s : r.trajectory) {
@@ -86,7 +86,7 @@ TaskResult decode_task_result(ByteReader& in, RecordFormat format) {
     r.steps = in.u64();
     r.growth_wall_s = in.f64();
     r.metrics_wall_s = in.f64();
-    r.crash_retries = in.u32();
+    r.stalls = in.u32();
     r.resumes = in.u32();
     const std::uint64_t frames = in.u64();
     for (std::uint64_t i = 0; i < frames; ++i) {

@@ -139,11 +139,28 @@ TaskRun run_task(const Task& task, const std::string& checkpoint_image, std::uin
         run.result.trajectory.push_back({frame.collision, frame.positions_cm, frame.radii_cm});
     }
     const auto measuring = Clock::now();
+    if (control.progress) {
+        control.progress(static_cast<std::uint32_t>(state.collisions.size()),
+                         state.collisions_total(), "measuring");
+    }
     const MonomerSet set = monomers_of(p);
+    // Metrics honour stop requests too: a stop while measuring checkpoints the
+    // grown aggregate (complete), and the resumed task measures it again.
+    const StopToken stop([&control] {
+        if (control.poll) {
+            control.poll();
+        }
+        return control.stop_requested != nullptr && control.stop_requested->load();
+    });
     for (const Metric metric : task.metrics) {
         MetricResult m;
         try {
-            m = compute_metric(metric, set, task.metric_options);
+            m = compute_metric(metric, set, task.metric_options, stop);
+        } catch (const Stopped&) {
+            run.outcome = TaskOutcome::stopped;
+            run.result = TaskResult{};
+            run.checkpoint_image = growth_file_image(state, provenance);
+            return run;
         } catch (const Error& e) {
             m = MetricResult::undefined(e.what());
         }

@@ -440,10 +440,11 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
             ++cursor;
         }
         double previous_distance = std::numeric_limits<double>::infinity();
-        if (cursor != previous.end() && cursor->a == a && cursor->b == b) {
-            previous_distance = cursor->distance_cm;
-        } else if (start == HistoryStart::current_distance) {
+        if (start == HistoryStart::current_distance) {
+            // Setting up: every pair starts at rest in the switch (u = 0).
             previous_distance = std::sqrt(norm_squared(state.position(b) - state.position(a)));
+        } else if (cursor != previous.end() && cursor->a == a && cursor->b == b) {
+            previous_distance = cursor->distance_cm;
         }
         work.near_previous[t] = previous_distance;
     }

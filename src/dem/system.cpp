@@ -119,7 +119,8 @@ EnergyBreakdown System::energy() const {
                                   : u - vdw_potential_erg(ri, rj, cut, pc.hamaker_erg, pc.h_min_cm);
                 }
                 e.vdw_erg += u;
-                e.vdw_magnitude_erg += std::abs(u);
+                e.vdw_magnitude_erg +=
+                    vdw_potential_magnitude_erg(ri, rj, gap, pc.hamaker_erg, pc.h_min_cm);
             }
         }
     }

@@ -115,8 +115,18 @@ TwoBodyResult run_two_body(const TwoBodySetup& s) {
                                  physics.h_min_cm);
     };
 
+    // What cannot finish is refused before it starts.
     const std::uint64_t fixed_steps =
-        s.time_s ? static_cast<std::uint64_t>(std::ceil(*s.time_s / springs.dt_s)) : 0;
+        s.time_s ? steps_within_bound("the collision", *s.time_s, springs.dt_s, s.max_steps) : 0;
+    if (!s.time_s) {
+        // The approach as a straight flight four times over (at least 1e-4 s,
+        // at most the approach limit), then the time after contact.
+        const double flight =
+            s.speed_cm_s > 0.0 ? 4.0 * s.gap_cm / s.speed_cm_s : approach_time_limit_s;
+        const double approach = std::min(approach_time_limit_s, std::max(1e-4, flight));
+        steps_within_bound("the collision", approach + default_time_after_contact_s, springs.dt_s,
+                           s.max_steps);
+    }
     const std::uint64_t steps_after_contact =
         static_cast<std::uint64_t>(std::ceil(default_time_after_contact_s / springs.dt_s));
     const std::uint64_t approach_steps =

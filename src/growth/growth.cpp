@@ -136,14 +136,23 @@ struct CollisionRun {
 
 /// Integrates one placed collision: the approach (not counted), then
 /// settle_time_s after the projectile's first contact (§6.2.6).
-CollisionRun run_collision(ParticleState particles, const ContactList& history,
+CollisionRun run_collision(std::uint32_t index, ParticleState particles, const ContactList& history,
                            const PhysicsParameters& physics, double speed_cm_s, double dt_divisor,
                            double miss_distance_cm, double approach_limit_s,
-                           const GrowthControl& control) {
+                           const GrowthControl& control, bool announce) {
     const auto [r_min, r_max] = particles.radius_range();
     StiffnessAndStep springs =
         stiffness_and_step(physics, r_min, r_max, reference_speed_cm_s(speed_cm_s));
     const double dt = springs.dt_s / dt_divisor;
+    const std::string what = "collision " + std::to_string(index);
+    const std::uint64_t planned =
+        steps_within_bound(what, approach_limit_s + physics.settle_time_s, dt, control.max_steps);
+    if (announce && control.on_event) {
+        control.on_event(index, "dt " + format_exact(dt) + " s: the settle window takes " +
+                                    std::to_string(static_cast<std::uint64_t>(
+                                        std::ceil(physics.settle_time_s / dt))) +
+                                    " steps, the whole run at most " + std::to_string(planned));
+    }
     const auto projectile = static_cast<std::uint32_t>(particles.size() - 1);
     PairCoefficients coefficients = pair_coefficients(physics, springs);
     coefficients.exact_index = projectile; // the free projectile's pairs are never culled
@@ -237,6 +246,7 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
     CollisionRecord record;
     record.index = index;
     double dt_divisor = 1.0;
+    bool announce = true;
     for (std::uint32_t attempt = 0;; ++attempt) {
         constexpr std::uint32_t max_attempts = 100;
         if (attempt == max_attempts) {
@@ -283,8 +293,9 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                           placement.direction * (start_speed * target_mass / (target_mass + mass)),
                           {}, radius, physics.density_g_cm3);
             while (true) { // numerical failures: redo with dt halved
-                run = run_collision(particles, state.contacts, physics, speed, dt_divisor,
-                                    miss_distance, approach_limit, control);
+                run = run_collision(index, particles, state.contacts, physics, speed, dt_divisor,
+                                    miss_distance, approach_limit, control, announce);
+                announce = false;
                 if (run.end != RunEnd::failed) {
                     break;
                 }
@@ -310,6 +321,13 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
             if (run.end == RunEnd::missed) {
                 ++record.misses;
                 record.discarded_steps += run.steps;
+                if (control.on_event) {
+                    control.on_event(index, "attempt " + std::to_string(attempt + 1) +
+                                                ": placement missed after " +
+                                                std::to_string(run.steps) +
+                                                " steps (the projectile receded or never "
+                                                "arrived); new direction and offset");
+                }
                 continue;
             }
             break;
@@ -317,6 +335,12 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
         if (!is_connected(run.particles)) {
             ++record.ejections;
             record.discarded_steps += run.steps;
+            if (control.on_event) {
+                control.on_event(index, "attempt " + std::to_string(attempt + 1) +
+                                            ": a monomer left the aggregate (a bounce or an "
+                                            "ejection) after " +
+                                            std::to_string(run.steps) + " steps; new draws");
+            }
             continue; // redo with new draws
         }
         zero_centre_of_mass_velocity(run.particles);
@@ -396,7 +420,12 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
     while (true) {
         const StiffnessAndStep springs = relaxation_springs(state);
         const double dt = springs.dt_s / std::ldexp(1.0, static_cast<int>(state.relax_dt_retries));
-        state.relax_steps_total = static_cast<std::uint64_t>(std::ceil(physics.relax_time_s / dt));
+        state.relax_steps_total =
+            steps_within_bound("the final relaxation", physics.relax_time_s, dt, control.max_steps);
+        if (state.relax_steps_done == 0 && control.on_event) {
+            control.on_event(0, "dt " + format_exact(dt) +
+                                    " s: " + std::to_string(state.relax_steps_total) + " steps");
+        }
         const bool starting = state.relax_steps_done == 0;
         System system(state.particles, pair_coefficients(physics, springs), dt, control.force_loop,
                       state.contacts);

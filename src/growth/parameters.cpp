@@ -96,6 +96,7 @@ std::string parameter_text(const GrowthParameters& p, bool with_model) {
     if (with_model && f.model_revision >= 2) {
         line("model_revision", std::to_string(f.model_revision));
         line("hysteresis", std::string(to_string(f.hysteresis)));
+        line("friction", std::string(to_string(f.friction)));
     }
     return out;
 }

@@ -180,11 +180,14 @@ std::vector<Vec3> hull_candidate_points(const MonomerSet& set, std::uint32_t n) 
     return all;
 }
 
-MetricResult convex_hull_porosity(const MonomerSet& set, std::uint32_t points_per_sphere) {
+MetricResult convex_hull_porosity(const MonomerSet& set, std::uint32_t points_per_sphere,
+                                  const StopToken& stop) {
     MetricResult result;
     try {
         const std::vector<Vec3> points = hull_candidate_points(set, points_per_sphere);
+        stop.check();
         const Hull hull = convex_hull(points);
+        stop.check();
         result.points = static_cast<std::uint64_t>(set.centres_cm.size()) * points_per_sphere;
         result.hull_vertices = hull.vertices.size();
         result.volume_cm3 = hull.volume;
@@ -192,6 +195,8 @@ MetricResult convex_hull_porosity(const MonomerSet& set, std::uint32_t points_pe
             std::cbrt(3.0 * hull.volume / (4.0 * 3.141592653589793238462643383279502884));
         result.radius_cm = radius;
         result.value = porosity(effective_radius_cm(set), radius);
+    } catch (const Stopped&) {
+        throw; // a stop is never a result
     } catch (const Error& e) {
         result.reason = e.what();
     }

@@ -191,14 +191,38 @@ double shadow_area(const MonomerSet& set, const Vec3& direction, CrossSectionMet
                                                : union_of_disks_area_on_grid(disks, grid_spacing);
 }
 
-MetricResult cross_section_porosity(const MonomerSet& set, const MetricOptions& options) {
+MetricResult cross_section_porosity(const MonomerSet& set, const MetricOptions& options,
+                                    const StopToken& stop) {
     const double r_min = *std::min_element(set.radii_cm.begin(), set.radii_cm.end());
     const double spacing = options.gcs_grid_fraction * r_min;
+    if (options.gcs_method == CrossSectionMethod::grid) {
+        // The shadow spans at most the aggregate's bounding sphere.
+        Vec3 centre;
+        for (const Vec3& c : set.centres_cm) {
+            centre += c;
+        }
+        centre = centre * (1.0 / static_cast<double>(set.centres_cm.size()));
+        double reach = 0.0;
+        for (std::size_t i = 0; i < set.centres_cm.size(); ++i) {
+            reach = std::max(reach, norm(set.centres_cm[i] - centre) + set.radii_cm[i]);
+        }
+        const double rows = 2.0 * reach / spacing;
+        if (rows > static_cast<double>(max_grid_rows)) {
+            return MetricResult::undefined("the grid of spacing " + format_exact(spacing) +
+                                           " cm (gcs_grid_fraction x r_min) "
+                                           "would need " +
+                                           format_exact(std::ceil(rows)) +
+                                           " rows across the aggregate, more "
+                                           "than the bound of " +
+                                           std::to_string(max_grid_rows) + " (max_grid_rows)");
+        }
+    }
     RandomStream rng(options.seed, stable_hash64("p_gcs directions"), 0, 0);
     double sum = 0.0;
     double sum_squares = 0.0;
     const std::uint32_t n = options.gcs_directions;
     for (std::uint32_t k = 0; k < n; ++k) {
+        stop.check();
         // An isotropic direction: cos θ uniform in (−1, 1), φ uniform.
         const double cos_theta = rng.uniform(-1.0, 1.0);
         const double phi = rng.uniform(0.0, two_pi);

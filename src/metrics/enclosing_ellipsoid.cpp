@@ -14,7 +14,8 @@
 
 namespace dustgrow {
 
-Ellipsoid minimum_volume_enclosing_ellipsoid(const std::vector<Vec3>& points, double tolerance) {
+Ellipsoid minimum_volume_enclosing_ellipsoid(const std::vector<Vec3>& points, double tolerance,
+                                             const StopToken& stop) {
     constexpr int d = 3;
     const std::size_t m = points.size();
     if (m < d + 1) {
@@ -119,6 +120,7 @@ Ellipsoid minimum_volume_enclosing_ellipsoid(const std::vector<Vec3>& points, do
             continue;
         }
         if (iteration % 64 == 0) {
+            stop.check();
             const double e = std::max(g[up] - n, 0.0);
             const double bound = n * (1.0 + e / 2.0 - std::sqrt(e * (4.0 + e - 4.0 / n)) / 2.0);
             std::size_t kept = 0;
@@ -203,17 +205,19 @@ Ellipsoid minimum_volume_enclosing_ellipsoid(const std::vector<Vec3>& points, do
 }
 
 MetricResult enclosing_ellipsoid_porosity(const MonomerSet& set, std::uint32_t points_per_sphere,
-                                          double tolerance) {
+                                          double tolerance, const StopToken& stop) {
     MetricResult result;
     try {
         const std::vector<Vec3> candidates = hull_candidate_points(set, points_per_sphere);
+        stop.check();
         const Hull hull = convex_hull(candidates);
+        stop.check();
         std::vector<Vec3> vertices;
         vertices.reserve(hull.vertices.size());
         for (const std::size_t k : hull.vertices) {
             vertices.push_back(candidates[k]);
         }
-        const Ellipsoid e = minimum_volume_enclosing_ellipsoid(vertices, tolerance);
+        const Ellipsoid e = minimum_volume_enclosing_ellipsoid(vertices, tolerance, stop);
         result.points = static_cast<std::uint64_t>(set.centres_cm.size()) * points_per_sphere;
         result.hull_vertices = vertices.size();
         result.semi_axes_cm = {e.semi_axes[0], e.semi_axes[1], e.semi_axes[2]};
@@ -221,6 +225,8 @@ MetricResult enclosing_ellipsoid_porosity(const MonomerSet& set, std::uint32_t p
         const double radius = std::cbrt(e.semi_axes[0] * e.semi_axes[1] * e.semi_axes[2]);
         result.radius_cm = radius;
         result.value = porosity(effective_radius_cm(set), radius);
+    } catch (const Stopped&) {
+        throw; // a stop is never a result
     } catch (const Error& error) {
         result.reason = error.what();
     }

@@ -2,27 +2,78 @@
 // metrics.md §2: fractal dimension by box counting with exact sphere–box tests.
 #include "dustgrow/metrics/metrics.hpp"
 
+#include "dustgrow/core/error.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace dustgrow {
 
-std::uint64_t count_boxes(const MonomerSet& set, const Vec3& corner, double side, int level) {
+namespace {
+
+/// Box indices along one axis of a sphere's bounding box at one level.
+struct AxisRange {
+    std::uint64_t first, last;
+};
+
+struct LevelGrid {
+    std::uint64_t per_axis;
+    double side; ///< of one box
+    AxisRange range(double centre, double radius) const {
+        const auto index = [&](double coordinate) {
+            const double k = std::floor(coordinate / side);
+            return static_cast<std::uint64_t>(
+                std::clamp(k, 0.0, static_cast<double>(per_axis - 1)));
+        };
+        return {index(centre - radius), index(centre + radius)};
+    }
+};
+
+LevelGrid level_grid(double root_side, int level) {
     const std::uint64_t per_axis = std::uint64_t{1} << level;
-    const double s = side / static_cast<double>(per_axis);
-    std::vector<std::uint64_t> boxes;
-    const auto clamp_index = [&](double coordinate) {
-        const double k = std::floor(coordinate / s);
-        return static_cast<std::uint64_t>(std::clamp(k, 0.0, static_cast<double>(per_axis - 1)));
-    };
+    return {per_axis, root_side / static_cast<double>(per_axis)};
+}
+
+} // namespace
+
+std::uint64_t box_tests(const MonomerSet& set, const Vec3& corner, double side, int level) {
+    const LevelGrid grid = level_grid(side, level);
+    constexpr std::uint64_t saturated = ~std::uint64_t{0};
+    std::uint64_t total = 0;
     for (std::size_t i = 0; i < set.centres_cm.size(); ++i) {
         const Vec3 c = set.centres_cm[i] - corner;
         const double r = set.radii_cm[i];
-        const std::uint64_t x0 = clamp_index(c.x - r), x1 = clamp_index(c.x + r);
-        const std::uint64_t y0 = clamp_index(c.y - r), y1 = clamp_index(c.y + r);
-        const std::uint64_t z0 = clamp_index(c.z - r), z1 = clamp_index(c.z + r);
+        double tests = 1.0;
+        for (const double x : {c.x, c.y, c.z}) {
+            const AxisRange a = grid.range(x, r);
+            tests *= static_cast<double>(a.last - a.first + 1);
+        }
+        if (tests >= static_cast<double>(saturated - total)) {
+            return saturated;
+        }
+        total += static_cast<std::uint64_t>(tests);
+    }
+    return total;
+}
+
+std::uint64_t count_boxes(const MonomerSet& set, const Vec3& corner, double side, int level,
+                          const StopToken& stop) {
+    const LevelGrid grid = level_grid(side, level);
+    const std::uint64_t per_axis = grid.per_axis;
+    const double s = grid.side;
+    std::vector<std::uint64_t> boxes;
+    std::uint64_t polls = 0;
+    for (std::size_t i = 0; i < set.centres_cm.size(); ++i) {
+        stop.check_every(polls, 256);
+        const Vec3 c = set.centres_cm[i] - corner;
+        const double r = set.radii_cm[i];
+        const auto [x0, x1] = grid.range(c.x, r);
+        const auto [y0, y1] = grid.range(c.y, r);
+        const auto [z0, z1] = grid.range(c.z, r);
         for (std::uint64_t ix = x0; ix <= x1; ++ix) {
+            stop.check_every(polls, 1024);
             const double dx = std::max({0.0, ix * s - c.x, c.x - (ix + 1) * s});
             for (std::uint64_t iy = y0; iy <= y1; ++iy) {
                 const double dy = std::max({0.0, iy * s - c.y, c.y - (iy + 1) * s});
@@ -67,7 +118,7 @@ Fit least_squares(const std::vector<double>& x, const std::vector<double>& y) {
 
 } // namespace
 
-MetricResult fractal_dimension(const MonomerSet& set) {
+MetricResult fractal_dimension(const MonomerSet& set, const StopToken& stop) {
     // Root cube: the bounding box of the union of spheres, side its largest extent.
     Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
             std::numeric_limits<double>::max()};
@@ -84,10 +135,25 @@ MetricResult fractal_dimension(const MonomerSet& set) {
     MetricResult result;
     std::vector<double> x;
     std::vector<double> y;
-    // From d = 0 down to the first level whose boxes are no larger than r_min.
+    // From d = 0 down to the first level whose boxes are no larger than r_min
+    // (at most 20 levels), each within the bound on sphere–box tests.
+    double r_max = 0.0;
+    for (const double r : set.radii_cm) {
+        r_max = std::max(r_max, r);
+    }
     for (int level = 0;; ++level) {
+        stop.check();
         const double s = side / std::ldexp(1.0, level);
-        const std::uint64_t count = count_boxes(set, lo, side, level);
+        if (box_tests(set, lo, side, level) > max_box_tests_per_level) {
+            return MetricResult::undefined(
+                "box counting would need more than " + std::to_string(max_box_tests_per_level) +
+                " sphere-box tests at level " + std::to_string(level) + " (boxes of " +
+                format_exact(s) + " cm, monomers of " + format_exact(r_min) + " to " +
+                format_exact(r_max) +
+                " cm): the radii span too wide a range to resolve the smallest monomer (bound "
+                "max_box_tests_per_level)");
+        }
+        const std::uint64_t count = count_boxes(set, lo, side, level, stop);
         result.box_counts.push_back(count);
         result.box_sizes_cm.push_back(s);
         x.push_back(std::log(1.0 / s));

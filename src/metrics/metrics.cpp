@@ -2,7 +2,11 @@
 // Shared pieces of the metrics: input checks, names, porosity, Fibonacci points.
 #include "dustgrow/metrics/metrics.hpp"
 
+#include "close_pairs.hpp"
+
 #include "dustgrow/core/error.hpp"
+
+#include <algorithm>
 
 #include <cmath>
 #include <limits>
@@ -32,6 +36,28 @@ void validate(const MonomerSet& set) {
             throw InputError("radius of monomer " + std::to_string(i), format_exact(r), "(0, inf)");
         }
     }
+}
+
+void require_physical_overlaps(const MonomerSet& set) {
+    validate(set);
+    const auto [lo, hi] = std::minmax_element(set.radii_cm.begin(), set.radii_cm.end());
+    const double limit = 0.5 * *lo;
+    // An overlap beyond 0.5 r_min means d < r_i + r_j − 0.5 r_min < 2 r_max.
+    metrics_detail::for_each_close_pair(
+        set, 2.0 * *hi,
+        [&](std::size_t i, std::size_t j, double distance_squared) {
+            const double distance = std::sqrt(distance_squared);
+            const double overlap = set.radii_cm[i] + set.radii_cm[j] - distance;
+            if (overlap > limit) {
+                throw InputError("monomers " + std::to_string(i) + " and " + std::to_string(j),
+                                 distance == 0.0 ? "coincident centres"
+                                                 : "overlap " + format_exact(overlap) + " cm (" +
+                                                       format_exact(overlap / *lo) + " r_min)",
+                                 "overlaps up to 0.5 r_min = " + format_exact(limit) +
+                                     " cm (no growth produces more; physics.md §6.3)");
+            }
+        },
+        StopToken{});
 }
 
 double effective_radius_cm(const MonomerSet& set) {
@@ -118,14 +144,15 @@ void append_fibonacci_points(const Vec3& centre, double radius, std::uint32_t n,
     }
 }
 
-MetricResult compute_metric(Metric metric, const MonomerSet& set, const MetricOptions& o) {
+MetricResult compute_metric(Metric metric, const MonomerSet& set, const MetricOptions& o,
+                            const StopToken& stop) {
     validate(set);
     validate(o);
     switch (metric) {
     case Metric::anc:
-        return average_number_of_contacts(set, o.contact_tolerance);
+        return average_number_of_contacts(set, o.contact_tolerance, stop);
     case Metric::fractal_dim:
-        return fractal_dimension(set);
+        return fractal_dimension(set, stop);
     case Metric::p_abc:
         return equivalent_ellipsoid_porosity(set, o.inertia);
     case Metric::p_kbm:
@@ -133,11 +160,11 @@ MetricResult compute_metric(Metric metric, const MonomerSet& set, const MetricOp
     case Metric::p_fes:
         return enclosing_sphere_porosity(set);
     case Metric::p_fee:
-        return enclosing_ellipsoid_porosity(set, o.points_fee, o.mvee_tolerance);
+        return enclosing_ellipsoid_porosity(set, o.points_fee, o.mvee_tolerance, stop);
     case Metric::p_ch:
-        return convex_hull_porosity(set, o.points_ch);
+        return convex_hull_porosity(set, o.points_ch, stop);
     case Metric::p_gcs:
-        return cross_section_porosity(set, o);
+        return cross_section_porosity(set, o, stop);
     }
     return MetricResult::undefined("unknown metric");
 }

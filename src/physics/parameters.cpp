@@ -59,6 +59,10 @@ void validate(const PhysicsParameters& p) {
         throw InputError("hysteresis", std::to_string(static_cast<int>(p.hysteresis)),
                          "clamped, literal");
     }
+    if (p.friction != Friction::clamped && p.friction != Friction::literal) {
+        throw InputError("friction", std::to_string(static_cast<int>(p.friction)),
+                         "clamped, literal");
+    }
     if (p.model_revision < 1 || p.model_revision > current_model_revision) {
         throw InputError("model_revision", std::to_string(p.model_revision),
                          "[1, " + std::to_string(current_model_revision) + "]");
@@ -88,14 +92,29 @@ Hysteresis parse_hysteresis(std::string_view text) {
     throw InputError("hysteresis", std::string(text), "clamped, literal");
 }
 
+std::string_view to_string(Friction friction) {
+    return friction == Friction::literal ? "literal" : "clamped";
+}
+
+Friction parse_friction(std::string_view text) {
+    if (text == "clamped") {
+        return Friction::clamped;
+    }
+    if (text == "literal") {
+        return Friction::literal;
+    }
+    throw InputError("friction", std::string(text), "clamped, literal");
+}
+
 std::string_view describe_model_revision(std::uint32_t revision) {
     switch (revision) {
     case 1:
-        return "model revision 1 (before the numerics fix: the literal loading switch, the "
-               "reference code's rolling torques, the window-by-window energy rule)";
+        return "model revision 1 (before the numerics fix: the literal loading switch and "
+               "friction, the reference code's rolling torques, the window-by-window energy "
+               "rule)";
     case 2:
         return "model revision 2 (physics.md §3.2 clamped hysteresis, §3.4-3.5 the rolling "
-               "couple, §6.3 the accumulated energy rule)";
+               "couple, §6.3 the accumulated energy rule, clamped friction)";
     default:
         return "an unknown model revision (written by a newer dustgrow?)";
     }

@@ -31,6 +31,20 @@ StiffnessAndStep stiffness_and_step(const PhysicsParameters& p, double r_min_cm,
     return s;
 }
 
+std::uint64_t steps_within_bound(const std::string& what, double time_s, double dt_s,
+                                 std::uint64_t max_steps) {
+    const double steps = std::ceil(time_s / dt_s);
+    if (!(steps <= static_cast<double>(max_steps))) {
+        throw InputError("max_steps", std::to_string(max_steps),
+                         ">= " + format_exact(steps) + " (" + what + " would take up to " +
+                             format_exact(steps) + " steps, " + format_exact(time_s) +
+                             " s at dt = " + format_exact(dt_s) +
+                             " s, which cannot finish in reasonable time: check the physics "
+                             "options, or raise --max-steps to run it anyway)");
+    }
+    return static_cast<std::uint64_t>(steps);
+}
+
 PairCoefficients pair_coefficients(const PhysicsParameters& p, const StiffnessAndStep& springs) {
     PairCoefficients c;
     c.hamaker_erg = p.hamaker_erg;
@@ -41,6 +55,7 @@ PairCoefficients pair_coefficients(const PhysicsParameters& p, const StiffnessAn
     c.k_out_dyn_cm = springs.k_out_dyn_cm;
     c.vdw_cutoff_radii = p.vdw_cutoff_radii;
     c.hysteresis = p.hysteresis;
+    c.friction = p.friction;
     c.time_step_s = springs.dt_s; // a System sets its own (halved) step
     return c;
 }

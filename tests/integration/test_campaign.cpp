@@ -103,10 +103,63 @@ pid_t spawn_shell(const std::string& command, const std::string& log) {
     return pid;
 }
 
-int wait_status(pid_t pid) {
-    int status = 0;
-    waitpid(pid, &status, 0);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+/// Waits for a child (of its own process group) with a watchdog
+/// (testing::wait_for_exit: mpirun can hang when a rank dies during start-up).
+/// Returns the exit status, -1 for a signal or the watchdog.
+int wait_status(pid_t pid, double timeout_s = 300.0) {
+    const int status = testing::wait_for_exit(pid, timeout_s);
+    return status >= 0 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/// Polls `ready` every 20 ms until it holds (true) or `timeout_s` passes
+/// (false, and the test fails naming `what`).
+template <class Ready>
+bool wait_until(Ready ready, const std::string& what, double timeout_s = 120.0) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!ready()) {
+        if (std::chrono::steady_clock::now() > deadline) {
+            ADD_FAILURE() << "timed out after " << timeout_s << " s waiting for " << what;
+            return false;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return true;
+}
+
+/// The ledger of an archive as it is now (empty when it does not exist yet).
+LedgerState ledger_now(const std::string& archive) {
+    const std::string path = CampaignPaths::of(archive).ledger;
+    if (!std::ifstream(path).good()) {
+        return {};
+    }
+    try {
+        return Ledger::read(path);
+    } catch (const Error&) {
+        return {}; // being created
+    }
+}
+
+std::uint64_t total_starts(const LedgerState& s) {
+    std::uint64_t total = 0;
+    for (const auto& [id, n] : s.starts) {
+        total += n;
+    }
+    return total;
+}
+
+/// Waits until the campaign of `archive` has started its run number `run`
+/// (1, 2, ...) and handed out a task in it: a kill is then drawn after the
+/// start, never before the campaign exists (a kill during MPI start-up can
+/// hang mpiexec).
+bool wait_for_a_started_task(const std::string& archive, std::uint64_t run,
+                             std::uint64_t starts_before) {
+    return wait_until(
+        [&] {
+            const LedgerState s = ledger_now(archive);
+            return s.runs >= run && total_starts(s) > starts_before;
+        },
+        "run " + std::to_string(run) + " of " + archive + " to start a task");
 }
 
 /// Per-task results that are functions of the task (not the run facts).
@@ -238,7 +291,8 @@ void kill_and_resume(Victim victim, const std::string& dir, const std::string& m
         const std::string archive = dir + "/kill-" + name + std::to_string(trial) + ".h5";
         const std::string log = dir + "/kill-" + name + std::to_string(trial) + ".log";
         const pid_t launcher = spawn_shell(run_line(4, manifest, archive), log);
-        const double delay = rng.uniform(0.8, 4.0);
+        ASSERT_TRUE(wait_for_a_started_task(archive, 1, 0)) << testing::read_file(log);
+        const double delay = rng.uniform(0.0, 3.0);
         std::this_thread::sleep_for(std::chrono::duration<double>(delay));
         const std::map<int, pid_t> ranks = ranks_of(launcher);
         if (ranks.size() == 4) {
@@ -296,7 +350,9 @@ TEST_F(Campaign, SigtermStopsWithStatus3AndResumes) {
         const std::string archive = *dir_ + "/term" + std::to_string(how) + ".h5";
         const std::string log = *dir_ + "/term" + std::to_string(how) + ".log";
         const pid_t launcher = spawn_shell(run_line(ranks, *manifest_, archive), log);
-        std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+        // After the campaign started (its signal handlers are in place).
+        ASSERT_TRUE(wait_for_a_started_task(archive, 1, 0)) << testing::read_file(log);
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
         const auto sent = std::chrono::steady_clock::now();
         if (how == 0) {
             ::kill(launcher, SIGTERM);
@@ -320,9 +376,8 @@ TEST_F(Campaign, SigtermStopsWithStatus3AndResumes) {
         ASSERT_EQ(shell(run_line(ranks, *manifest_, archive) + " >>" + log + " 2>&1"), 0)
             << testing::read_file(log);
         const LedgerState resumed = Ledger::read(CampaignPaths::of(archive).ledger);
-        for (const auto& [id, crashes] : resumed.crashes) {
-            EXPECT_EQ(crashes, 0u)
-                << "a stop counted as a crash for " << campaign::task_id_text(id);
+        for (const auto& [id, stalls] : resumed.stalls) {
+            EXPECT_EQ(stalls, 0u) << "a stop counted as a stall for " << campaign::task_id_text(id);
         }
         expect_same_results(read_campaign_archive(archive), *reference_,
                             "signal case " + std::to_string(how));
@@ -338,20 +393,40 @@ TEST_F(Campaign, StopAfterDeadlineExitsWith3AndResumes) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     EXPECT_EQ(stopped.status, 3) << stopped.err;
     EXPECT_LT(seconds, 10.0);
-    EXPECT_NE(stopped.err.find("run the same command to resume"), std::string::npos)
-        << stopped.err;
+    EXPECT_NE(stopped.err.find("run the same command to resume"), std::string::npos) << stopped.err;
     const auto resumed = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " +
                                                archive + " --checkpoint-s 0");
     ASSERT_EQ(resumed.status, 0) << resumed.err;
     expect_same_results(read_campaign_archive(archive), *reference_, "--stop-after");
-    const auto bad = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " +
-                                           archive + " --stop-after soon");
+    const auto bad = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " + archive +
+                                           " --stop-after soon");
     EXPECT_EQ(bad.status, 2);
     EXPECT_NE(bad.err.find("--stop-after = soon"), std::string::npos) << bad.err;
+    for (const char* duration : {"25:99:99", "1:60", "1:2:3:4", "-5", "1::2", "0"}) {
+        const auto refused = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " +
+                                                   archive + " --stop-after " + duration);
+        EXPECT_EQ(refused.status, 2) << duration;
+        EXPECT_NE(refused.err.find(std::string("--stop-after = ") + duration +
+                                   " is outside the allowed range"),
+                  std::string::npos)
+            << refused.err;
+    }
+    // The manifest renamed: the archive keeps its campaign's name; refused.
+    std::string text = testing::read_file(*manifest_);
+    text.replace(text.find("name = \"test\""), 13, "name = \"renamed\"");
+    const std::string renamed = write_manifest(*dir_, "renamed.toml", text);
+    const std::string before = testing::read_file(archive);
+    const auto rename = testing::run_dustgrow("campaign run " + renamed + " --archive " + archive);
+    EXPECT_EQ(rename.status, 2);
+    EXPECT_NE(rename.err.find("holds the campaign 'test', the manifest names 'renamed'"),
+              std::string::npos)
+        << rename.err;
+    EXPECT_EQ(testing::read_file(archive), before);
 }
 
 // A numerical failure is a recorded result with its reason; the campaign goes
-// on. A task whose worker crashed more often than `retries` is failed too.
+// on. A task in flight, before its first checkpoint, whenever the job died,
+// more often than `retries`, is failed too.
 TEST_F(Campaign, FailuresAreRecordedAndTheCampaignGoesOn) {
     const std::string unstable = write_manifest(*dir_, "unstable.toml", R"(
 [campaign]
@@ -398,7 +473,8 @@ compute = ["anc", "p_fes"]
 
     // retries = 0: a task in flight when its (only) process is killed, before
     // any checkpoint of it (--checkpoint-s 1000), fails. (With checkpoint
-    // progress a kill costs no retry: the ledger tests cover that.)
+    // progress a kill costs no retry: the ledger tests cover that.) The kill
+    // comes once a task has started.
     std::string text = testing::read_file(*manifest_);
     text.replace(text.find("seed = 7"), 8, "seed = 7\nretries = 0");
     const std::string fragile = write_manifest(*dir_, "fragile.toml", text);
@@ -406,7 +482,7 @@ compute = ["anc", "p_fes"]
     const pid_t pid = spawn_shell(std::string(DUSTGROW_EXECUTABLE) + " campaign run " + fragile +
                                       " --archive " + crashed + " --checkpoint-s 1000",
                                   *dir_ + "/crashed.log");
-    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    ASSERT_TRUE(wait_for_a_started_task(crashed, 1, 0));
     ::kill(pid, SIGKILL);
     wait_status(pid);
     const LedgerState at_kill = Ledger::read(CampaignPaths::of(crashed).ledger);
@@ -419,14 +495,182 @@ compute = ["anc", "p_fes"]
     for (const campaign::TaskRecord& t : c.tasks) {
         if (t.result.failed) {
             ++crash_failures;
-            EXPECT_NE(t.result.failure_reason.find("crashed 1 times"), std::string::npos)
+            EXPECT_NE(t.result.failure_reason.find("died 1 times while this task ran"),
+                      std::string::npos)
                 << t.result.failure_reason;
-            EXPECT_EQ(t.result.crash_retries, 1u);
+            EXPECT_EQ(t.result.stalls, 1u);
         }
     }
     // The one task in flight at the kill (none if it fell between two tasks).
-    EXPECT_LE(at_kill.crashes.size(), 1u);
-    EXPECT_EQ(crash_failures, at_kill.crashes.size());
+    EXPECT_LE(Ledger::read(CampaignPaths::of(crashed).ledger).stalls.size(), 1u);
+    EXPECT_EQ(crash_failures, Ledger::read(CampaignPaths::of(crashed).ledger).stalls.size());
+}
+
+// The first wave counted every job death before a task's first checkpoint as
+// its worker's crash: repeated kills of the master failed innocent tasks for
+// good. Now five master kills at random instants after the start (some before
+// any checkpoint) lose nothing; a task that ends the job every time it runs
+// is failed after `retries` such runs, and the others finish; tasks failed by
+// the old rule run again.
+TEST_F(Campaign, RepeatedMasterKillsLoseNothing) {
+    const std::string archive = *dir_ + "/repeated.h5";
+    const std::string log = *dir_ + "/repeated.log";
+    RandomStream rng(2026, 1215, 0, 0);
+    for (std::uint64_t run = 1; run <= 5; ++run) {
+        const std::uint64_t before = total_starts(ledger_now(archive));
+        const pid_t launcher = spawn_shell(run_line(3, *manifest_, archive), log);
+        ASSERT_TRUE(wait_for_a_started_task(archive, run, before)) << testing::read_file(log);
+        std::this_thread::sleep_for(std::chrono::duration<double>(rng.uniform(0.0, 1.5)));
+        const std::map<int, pid_t> ranks = ranks_of(launcher);
+        ASSERT_EQ(ranks.count(0), 1u);
+        ::kill(ranks.at(0), SIGKILL);
+        wait_status(launcher);
+        std::this_thread::sleep_for(std::chrono::milliseconds(200)); // let orphans go
+    }
+    ASSERT_EQ(shell(run_line(3, *manifest_, archive) + " >>" + log + " 2>&1"), 0)
+        << testing::read_file(log);
+    const CampaignArchive a = read_campaign_archive(archive);
+    for (const campaign::TaskRecord& t : a.tasks) {
+        EXPECT_FALSE(t.result.failed) << t.result.failure_reason;
+    }
+    expect_same_results(a, *reference_, "five master kills");
+    const auto diff =
+        testing::run_dustgrow("campaign diff " + archive + " " + *dir_ + "/reference.h5");
+    EXPECT_EQ(diff.status, 0) << diff.out << diff.err;
+}
+
+// After a kill -9 of the master `campaign status` says at once that it is not
+// running (the lock's host is this one and its pid is gone), and its counts
+// are the ledger's.
+TEST_F(Campaign, StatusAfterAMasterKillIsTheTruth) {
+    const std::string archive = *dir_ + "/killed-status.h5";
+    const std::string log = *dir_ + "/killed-status.log";
+    const pid_t pid = spawn_shell(run_line(0, *manifest_, archive), log);
+    const std::string live = CampaignPaths::of(archive).live;
+    ASSERT_TRUE(wait_until(
+        [&] { return ledger_now(archive).results.size() >= 2 && std::ifstream(live).good(); },
+        "two finished tasks and a live status"))
+        << testing::read_file(log);
+    ::kill(pid, SIGKILL);
+    wait_status(pid);
+    const LedgerState ledger = ledger_now(archive);
+    const auto status = testing::run_dustgrow("campaign status " + archive);
+    ASSERT_EQ(status.status, 0) << status.err;
+    EXPECT_NE(status.out.find("state: not running (master pid " + std::to_string(pid) + " gone)"),
+              std::string::npos)
+        << status.out;
+    EXPECT_NE(status.out.find("tasks: " + std::to_string(ledger.results.size()) +
+                              " done, 0 failed, 0 running, " +
+                              std::to_string(small_tasks - ledger.results.size()) + " pending"),
+              std::string::npos)
+        << status.out;
+    EXPECT_EQ(status.out.find("workers:"), std::string::npos) << status.out;
+}
+
+// A metric that runs long (P_gcs over 10⁶ directions) honours a stop request:
+// SIGTERM while measuring stops the campaign with status 3 within seconds,
+// and nothing is recorded for the task.
+TEST_F(Campaign, ALongMetricStopsOnSigterm) {
+    const std::string manifest = write_manifest(*dir_, "slow-metric.toml", R"(
+[campaign]
+name = "slow"
+seed = 5
+[physics]
+relax_time_s = 1.0e-8
+[grid]
+method = ["sticking"]
+distribution = ["constant"]
+n_monomers = [300]
+replicas = 1
+[metrics]
+compute = ["p_gcs"]
+gcs_directions = 1000000
+)");
+    const std::string archive = *dir_ + "/slow-metric.h5";
+    const std::string log = *dir_ + "/slow-metric.log";
+    const pid_t pid = spawn_shell(run_line(0, manifest, archive), log);
+    ASSERT_TRUE(wait_until(
+        [&] {
+            const auto s = testing::run_dustgrow("campaign status --json " + archive);
+            return s.out.find("\"measuring\"") != std::string::npos;
+        },
+        "the task to be measuring"))
+        << testing::read_file(log);
+    const auto sent = std::chrono::steady_clock::now();
+    ::kill(pid, SIGTERM);
+    const int status = wait_status(pid, 60.0);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
+    EXPECT_EQ(status, 3) << testing::read_file(log);
+    EXPECT_LT(seconds, 30.0);
+    EXPECT_TRUE(ledger_now(archive).results.empty());
+}
+
+TEST_F(Campaign, ATaskThatEndsTheJobEveryTimeIsFailedAfterItsRetries) {
+    std::string text = testing::read_file(*manifest_);
+    text.replace(text.find("seed = 7"), 8, "seed = 7\nretries = 2");
+    // A task far longer than the others, handed out first (largest expected
+    // cost): the kill always finds it in flight.
+    text.replace(text.find("[metrics]"), 9,
+                 "[[extra]]\nmethod = [\"collision\"]\ndistribution = [\"constant\"]\n"
+                 "temperature_K = [3]\nn_monomers = [10]\nreplicas = 1\n\n[metrics]");
+    const std::string manifest = write_manifest(*dir_, "killer.toml", text);
+    const std::string archive = *dir_ + "/killer.h5";
+    const std::string log = *dir_ + "/killer.log";
+    // The job "dies" each time the first task handed out has started, before
+    // its first checkpoint (--checkpoint-s 1000): that task is always the same
+    // (largest expected cost first), as a task that kills its job would be.
+    std::uint64_t victim = 0;
+    for (std::uint64_t run = 1; run <= 3; ++run) {
+        const pid_t pid =
+            spawn_shell(std::string(DUSTGROW_EXECUTABLE) + " campaign run " + manifest +
+                            " --archive " + archive + " --checkpoint-s 1000",
+                        log);
+        ASSERT_TRUE(wait_for_a_started_task(archive, run, run - 1)) << testing::read_file(log);
+        ::kill(pid, SIGKILL);
+        wait_status(pid);
+        const LedgerState s = ledger_now(archive);
+        ASSERT_EQ(s.starts.size(), 1u);
+        victim = s.starts.begin()->first;
+        EXPECT_EQ(s.starts.at(victim), run);
+        EXPECT_TRUE(s.results.empty());
+    }
+    const auto finished = testing::run_dustgrow("campaign run " + manifest + " --archive " +
+                                                archive + " --checkpoint-s 1000");
+    ASSERT_EQ(finished.status, 0) << finished.err;
+    const CampaignArchive a = read_campaign_archive(archive);
+    ASSERT_EQ(a.tasks.size(), small_tasks + 1);
+    for (const campaign::TaskRecord& t : a.tasks) {
+        if (t.result.task_id == victim) {
+            EXPECT_EQ(t.coordinates.n_monomers, 10u);
+            EXPECT_TRUE(t.result.failed);
+            EXPECT_NE(t.result.failure_reason.find("died 3 times while this task ran"),
+                      std::string::npos)
+                << t.result.failure_reason;
+            EXPECT_NE(t.result.failure_reason.find("retries = 2"), std::string::npos);
+        } else {
+            EXPECT_FALSE(t.result.failed) << t.result.failure_reason;
+        }
+    }
+
+    // A task failed by the first wave's rule ("its worker crashed ...") runs again.
+    const std::string again = *dir_ + "/old-rule.h5";
+    ASSERT_EQ(shell(run_line(0, *manifest_, again) + " >/dev/null 2>&1"), 0);
+    campaign::TaskRecord wrongly = reference_->tasks.front();
+    wrongly.result = campaign::TaskResult{};
+    wrongly.result.task_id = reference_->tasks.front().result.task_id;
+    wrongly.result.failed = true;
+    wrongly.result.failure_reason = "its worker crashed 3 times while running it (retries = 2)";
+    {
+        LedgerState stored = Ledger::read(CampaignPaths::of(again).ledger);
+        Ledger ledger = Ledger::open(CampaignPaths::of(again).ledger, stored.physics_text,
+                                     stored.campaign_name);
+        ledger.record_finished(wrongly);
+    }
+    const auto rerun = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " + again);
+    ASSERT_EQ(rerun.status, 0) << rerun.err;
+    EXPECT_NE(rerun.out.find("1 run now"), std::string::npos) << rerun.out;
+    expect_same_results(read_campaign_archive(again), *reference_, "old-rule failure rerun");
 }
 
 TEST_F(Campaign, TornArchiveIsRebuiltForeignFileIsUntouched) {

@@ -407,8 +407,7 @@ TEST_P(GrowthProfiles, ResumeAfterSigkillAndSigtermIsBitIdentical) {
         const auto delay = std::chrono::duration<double>(rng.uniform(0.05, 0.95) * wall);
         std::this_thread::sleep_for(delay);
         kill(pid, SIGKILL);
-        int status = 0;
-        waitpid(pid, &status, 0);
+        testing::wait_for_exit(pid);
         const auto resumed = testing::run_dustgrow("grow --resume " + options + out);
         ASSERT_EQ(resumed.status, 0) << resumed.err;
         expect_identical(read_growth_file(out), expected);
@@ -416,11 +415,12 @@ TEST_P(GrowthProfiles, ResumeAfterSigkillAndSigtermIsBitIdentical) {
 
     const std::string out = dir + "/terminated.h5";
     const pid_t pid = spawn("grow " + options + out);
-    std::this_thread::sleep_for(std::chrono::duration<double>(0.5 * wall));
+    // After its first checkpoint: its signal handlers are in place.
+    ASSERT_TRUE(testing::wait_for_file(out));
+    std::this_thread::sleep_for(std::chrono::duration<double>(0.25 * wall));
     const auto sent = std::chrono::steady_clock::now();
     kill(pid, SIGTERM);
-    int status = 0;
-    waitpid(pid, &status, 0);
+    const int status = testing::wait_for_exit(pid);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
@@ -437,10 +437,11 @@ TEST_P(GrowthProfiles, ResumeAfterSigkillAndSigtermIsBitIdentical) {
 // A relaxation spans ~1e8 steps (~1e5 energy windows). On a lognormal
 // aggregate the first wave's model let E_low creep up linearly (~5e-22 erg
 // per step, ~4e-14 erg over a relaxation: far above ε) where friction met the
-// step-to-step chatter of the literal switch. With the clamped switch and the
-// rolling couple the fitted trend of E_low, extrapolated over the whole
-// relaxation, stays below ε; the literal switch on the same aggregate still
-// creeps past it (so the fit can see a creep).
+// step-to-step chatter of the literal switch and friction. With the clamped
+// discrete forms the fitted trend of E_low, extrapolated over the whole
+// relaxation, stays below ε; the literal ones on the same aggregate (both
+// with the rolling couple) still creep past it, so the chatter is the creep
+// and the fit can see it.
 TEST(ModelRevision, NoEnergyCreepOverALognormalRelaxation) {
     GrowthParameters p;
     p.distribution = RadiusDistribution::lognormal;
@@ -462,6 +463,8 @@ TEST(ModelRevision, NoEnergyCreepOverALognormalRelaxation) {
     for (const Hysteresis hysteresis : {Hysteresis::clamped, Hysteresis::literal}) {
         PhysicsParameters physics = p.physics;
         physics.hysteresis = hysteresis;
+        physics.friction =
+            hysteresis == Hysteresis::literal ? Friction::literal : Friction::clamped;
         const StiffnessAndStep springs = stiffness_and_step(physics, r_min, r_max, 1.0);
         System system(start, pair_coefficients(physics, springs), springs.dt_s, {}, state.contacts);
         system.prepare();

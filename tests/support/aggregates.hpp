@@ -20,12 +20,14 @@ inline MonomerSet monomers_of(const ParticleState& particles) {
     return s;
 }
 
-/// An unrelaxed ballistic (sequential sticking) aggregate of n monomers, seed 1.
-inline MonomerSet sticking_aggregate(std::uint32_t n, RadiusDistribution distribution) {
+/// An unrelaxed ballistic (sequential sticking) aggregate of n monomers.
+inline MonomerSet sticking_aggregate(std::uint32_t n, RadiusDistribution distribution,
+                                     std::uint64_t seed = 1) {
     GrowthParameters p;
     p.method = GrowthMethod::sticking;
     p.distribution = distribution;
     p.n_monomers = n;
+    p.seed = seed;
     p.relax = false;
     GrowthState state = start_growth(p);
     continue_growth(state, {});

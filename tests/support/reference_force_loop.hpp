@@ -110,15 +110,32 @@ private:
                                (a.velocity_cm_s + cross(a.spin_rad_s, sa));
             const Vec3 v_t = v_rel - dot(v_rel, n) * n;
             const double v_t_norm = std::sqrt(dot(v_t, v_t));
-            const Vec3 slide = v_t_norm > friction_speed_floor_cm_s
-                                   ? (c.mu_slide * elastic / v_t_norm) * v_t
-                                   : Vec3{};
+            // Clamped friction: at most the force that stops the slip within
+            // Δt, |v_t|/(κ Δt), κ = 1/m_a + 1/m_b + |s_a|²/I_a + |s_b|²/I_b.
+            const double inertia_a = 0.4 * a.mass_g * ra * ra;
+            const double inertia_b = 0.4 * b.mass_g * rb * rb;
+            const double kappa = 1.0 / a.mass_g + 1.0 / b.mass_g +
+                                 dot(d * (ra / (ra + rb)), d * (ra / (ra + rb))) / inertia_a +
+                                 dot(d * (rb / (ra + rb)), d * (rb / (ra + rb))) / inertia_b;
+            double slide_magnitude = c.mu_slide * elastic;
+            if (c.friction == Friction::clamped) {
+                slide_magnitude = std::min(slide_magnitude, v_t_norm / (kappa * c.time_step_s));
+            }
+            const Vec3 slide =
+                v_t_norm > friction_speed_floor_cm_s ? (slide_magnitude / v_t_norm) * v_t : Vec3{};
             // §3.4–3.5: the rolling couple with lever ℓ = 2 d r_a r_b/(r_a + r_b)².
             const double lever = 2.0 * distance * ra * rb / ((ra + rb) * (ra + rb));
             const Vec3 w = cross(a.spin_rad_s - b.spin_rad_s, n);
             const double w_norm = std::sqrt(dot(w, w));
+            double roll_magnitude = c.mu_roll * elastic;
+            if (c.friction == Friction::clamped) {
+                // What stops the rolling ℓ|ω_d × n̂| within Δt.
+                roll_magnitude =
+                    std::min(roll_magnitude, w_norm / (lever * (1.0 / inertia_a + 1.0 / inertia_b) *
+                                                       c.time_step_s));
+            }
             const Vec3 roll = lever * w_norm > friction_speed_floor_cm_s
-                                  ? (-c.mu_roll * elastic / w_norm) * w
+                                  ? (-roll_magnitude / w_norm) * w
                                   : Vec3{};
             force += slide;
             torque_a = cross(sa, slide) + lever * cross(n, roll);

@@ -7,11 +7,14 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <string>
 #include <sys/wait.h>
+#include <thread>
 #include <unistd.h>
 
 namespace dustgrow::testing {
@@ -64,6 +67,45 @@ inline std::string shared_directory() {
     const char* override_dir = std::getenv("DUSTGROW_SHARED_DIR");
     const std::string dir = override_dir != nullptr ? override_dir : DUSTGROW_SHARED_DIR;
     return std::ifstream(dir + "/reference/ddscat/README.md").good() ? dir : std::string();
+}
+
+/// Waits for a child with a watchdog: one still running after `timeout_s` is
+/// killed (its process group too) and the test fails. Returns the raw wait
+/// status (or -1 when the watchdog fired).
+inline int wait_for_exit(pid_t pid, double timeout_s = 300.0) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    int status = 0;
+    while (true) {
+        const pid_t done = waitpid(pid, &status, WNOHANG);
+        if (done == pid) {
+            return status;
+        }
+        if (done < 0 || std::chrono::steady_clock::now() > deadline) {
+            ::kill(-pid, SIGKILL);
+            ::kill(pid, SIGKILL);
+            waitpid(pid, &status, 0);
+            ADD_FAILURE() << "watchdog: process " << pid << " did not exit within " << timeout_s
+                          << " s; killed";
+            return -1;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+}
+
+/// Polls until `path` exists (true) or `timeout_s` passes (false, and the
+/// test fails).
+inline bool wait_for_file(const std::string& path, double timeout_s = 120.0) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!std::ifstream(path).good()) {
+        if (std::chrono::steady_clock::now() > deadline) {
+            ADD_FAILURE() << "timed out after " << timeout_s << " s waiting for " << path;
+            return false;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return true;
 }
 
 /// A fresh, empty directory under the test temporary directory.

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -69,6 +71,73 @@ TEST(CampaignCli, ChainSubmitsWithAfteranyAndRecordsTheJobs) {
     EXPECT_EQ(testing::read_file(dir + "/d.h5.slurm-jobs"), "101\n102\n103\n");
     EXPECT_NE(testing::read_file(dir + "/d.h5.sbatch").find("#SBATCH --requeue"),
               std::string::npos);
+}
+
+// Values that go into the job script are checked against what SLURM accepts,
+// and paths are quoted: a hostile partition name is refused (nothing
+// submitted), and a manifest path with spaces, quotes and $(...) reaches
+// the job intact and never runs.
+TEST(CampaignCli, SubmitValuesAreCheckedAndPathsNeverRun) {
+    const std::string dir = testing::fresh_directory("submit_hostile");
+    const auto hostile = testing::run_dustgrow(
+        "campaign submit --dry-run --partition 'a b;rm -rf /' --archive " + dir + "/h.h5");
+    EXPECT_EQ(hostile.status, 2);
+    EXPECT_NE(hostile.err.find("--partition = 'a b;rm -rf /' is outside the allowed range"),
+              std::string::npos)
+        << hostile.err;
+    EXPECT_TRUE(hostile.out.empty()) << hostile.out;
+    for (const std::string option :
+         {"--account 'x$(id)'", "--qos 'a\nb'", "--mpi 'pmix;ls'", "--time '1e3'"}) {
+        const auto bad = testing::run_dustgrow("campaign submit --dry-run " + option);
+        EXPECT_EQ(bad.status, 2) << option << ": " << bad.out;
+    }
+
+    // A stand-in sbatch that runs the job script's srun line through sh, with
+    // srun itself printing its arguments one per line.
+    const std::string odd = dir + "/my campaign $(touch " + dir + "/pwned) 'q' \"x\"";
+    std::filesystem::create_directories(dir + "/bin");
+    std::filesystem::create_directories(odd);
+    const std::string manifest = odd + "/m.toml";
+    std::ofstream(manifest) << testing::read_file(DUSTGROW_SOURCE_DIR "/campaigns/demo.toml");
+    std::ofstream(dir + "/bin/sbatch")
+        << "#!/bin/sh\nscript=\"$2\"\ncp \"$script\" " << dir << "/job\necho 7\n";
+    std::ofstream(dir + "/bin/srun")
+        << "#!/bin/sh\nfor a in \"$@\"; do echo \"$a\"; done >" << dir << "/srun-args\n";
+    ::chmod((dir + "/bin/sbatch").c_str(), 0755);
+    ::chmod((dir + "/bin/srun").c_str(), 0755);
+    // Quote the manifest path for this shell; dustgrow gets it as one argument.
+    std::string quoted = "'";
+    for (const char c : manifest) {
+        if (c == '\'') {
+            quoted.append("'\\''");
+        } else {
+            quoted.push_back(c);
+        }
+    }
+    quoted += "'";
+    const std::string command = "cd " + dir + " && PATH=" + dir + "/bin:$PATH " +
+                                DUSTGROW_EXECUTABLE + " campaign submit " + quoted + " --archive " +
+                                dir + "/s.h5 >" + dir + "/out 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0) << testing::read_file(dir + "/out");
+    // Run the srun line of the script as the job would (srun is the stand-in).
+    const std::string job = testing::read_file(dir + "/job");
+    const std::size_t at = job.find("srun --mpi=");
+    ASSERT_NE(at, std::string::npos) << job;
+    // The srun command, its continuation line joined.
+    std::string line;
+    for (std::size_t k = at; k < job.size() && job.compare(k, 3, " &\n") != 0; ++k) {
+        if (job[k] == '\\' && k + 1 < job.size() && job[k + 1] == '\n') {
+            ++k;
+            line.push_back(' ');
+        } else {
+            line.push_back(job[k]);
+        }
+    }
+    std::ofstream(dir + "/run.sh") << "PATH=" << dir << "/bin:$PATH\n" << line << "\n";
+    ASSERT_EQ(std::system(("sh " + dir + "/run.sh").c_str()), 0);
+    const std::string args = testing::read_file(dir + "/srun-args");
+    EXPECT_NE(args.find("\n" + manifest + "\n"), std::string::npos) << args;
+    EXPECT_FALSE(std::ifstream(dir + "/pwned").good()) << "the $(...) in the path ran";
 }
 
 TEST(CampaignCli, SubmitWithoutSbatchSaysSo) {

@@ -29,6 +29,7 @@ TEST(CollideCli, JsonHasExactlyTheDocumentedKeys) {
     const std::vector<std::string> expected = {"profile",
                                                "dt_factor",
                                                "hysteresis",
+                                               "friction",
                                                "dt_s",
                                                "steps",
                                                "k_in_dyn_cm",

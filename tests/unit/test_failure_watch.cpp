@@ -141,6 +141,73 @@ TEST(ClampedHysteresis, ARestingClusterNeverRaisesElow) {
     EXPECT_TRUE(clamped.failure.empty()) << clamped.failure;
     EXPECT_LE(clamped.energy.largest_rise_erg, 0.1 * clamped.tolerance_erg);
     EXPECT_GT(literal.energy.largest_rise_erg, 0.5 * literal.tolerance_erg);
+    EXPECT_GT(literal.energy.largest_window_rise_erg, literal.tolerance_erg);
+}
+
+/// Six monomers at the top of the band, set spinning as a rigid body: the
+/// chain folds into a compact cluster whose contacts carry the centrifugal
+/// loads, which friction holds in the sliding mode (v_t ≈ 0).
+RestingScene spinning_cluster(const PhysicsParameters& physics) {
+    const StiffnessAndStep springs = stiffness_and_step(physics, r0, r0, 1.0);
+    const double spacing = 2.0 * r0 - rest_band(physics, springs).high_cm;
+    RestingScene scene;
+    ParticleState& p = scene.particles;
+    Vec3 x;
+    for (int k = 0; k < 6; ++k) {
+        p.add(x, {}, {}, r0, physics.density_g_cm3);
+        x += k % 2 == 0 ? Vec3{spacing, 0, 0} : Vec3{0, spacing, 0};
+    }
+    Vec3 centre;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        centre += p.position(i);
+    }
+    centre = centre * (1.0 / static_cast<double>(p.size()));
+    const Vec3 omega{0.0, 0.0, 5000.0}; // rad/s
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        p.set_velocity(i, cross(omega, p.position(i) - centre));
+    }
+    scene.coefficients = pair_coefficients(physics, springs);
+    scene.dt_s = springs.dt_s;
+    return scene;
+}
+
+/// The watch started after `settle` steps (the fold), over `steps` more.
+WatchedRun watch_after(const RestingScene& scene, const PhysicsParameters& physics,
+                       std::uint64_t settle, std::uint64_t steps) {
+    System system(scene.particles, scene.coefficients, scene.dt_s);
+    system.prepare();
+    while (system.steps() < settle) {
+        system.step();
+    }
+    FailureWatch watcher(system, physics);
+    WatchedRun run;
+    run.tolerance_erg = watcher.binding_tolerance_erg();
+    while (system.steps() < settle + steps && run.failure.empty()) {
+        system.step();
+        run.failure = watcher.check(system);
+    }
+    run.energy = watcher.energy();
+    run.steps = system.steps();
+    return run;
+}
+
+// physics.md §3.3 stepped literally: a friction force of fixed magnitude
+// overshoots every slip slower than one step's impulse, so contacts held at
+// v_t ≈ 0 chatter and E_low creeps up (in a real paper-profile collision at
+// N = 35, by 3.1e-15 erg = 21 ε over its 5e-4 s settle window: dt halvings
+// for nothing). The clamped friction never more than stops a slip within a
+// step: no creep on this scene (on that collision 190× less).
+TEST(ClampedFriction, ASpinningClusterDoesNotCreep) {
+    PhysicsParameters physics = paper_profile();
+    const WatchedRun clamped = watch_after(spinning_cluster(physics), physics, 51200, 204800);
+    physics.friction = Friction::literal;
+    const WatchedRun literal = watch_after(spinning_cluster(physics), physics, 51200, 204800);
+    std::printf("spinning 6-monomer cluster, 2e5 steps; largest rise of E_low above its running "
+                "minimum: clamped friction %.3e erg, literal %.3e erg\n",
+                clamped.energy.largest_rise_erg, literal.energy.largest_rise_erg);
+    EXPECT_TRUE(clamped.failure.empty()) << clamped.failure;
+    EXPECT_GT(literal.energy.largest_rise_erg, 1e-21);
+    EXPECT_LE(clamped.energy.largest_rise_erg, 1e-3 * literal.energy.largest_rise_erg);
 }
 
 // Energy injected at a quarter of the tolerance per check window, far below
@@ -161,14 +228,17 @@ TEST(AccumulatedEnergyRule, CatchesASlowCreep) {
     EXPECT_LT(run.energy.largest_window_rise_erg, 0.5 * run.tolerance_erg);
 }
 
-// A time step far beyond the stable one (f_dt = 0.8) is caught.
+// A time step beyond the stable one is caught: at f_dt = 2 the contacts'
+// ω Δt ≈ 2.1 exceeds velocity Verlet's limit of 2. (At f_dt = 0.8, ω Δt ≈
+// 0.84: stable, and with both clamps E_low does not rise there.)
 TEST(AccumulatedEnergyRule, CatchesATooLargeTimeStep) {
     PhysicsParameters physics = paper_profile();
-    physics.dt_factor = 0.8;
+    physics.dt_factor = 2.0;
     const RestingScene scene = resting_cluster(physics);
     const WatchedRun run = watch(scene, physics, 100 * FailureWatch::energy_window);
     ASSERT_FALSE(run.failure.empty());
-    std::printf("f_dt = 0.8: caught at step %llu: %s\n", static_cast<unsigned long long>(run.steps),
+    EXPECT_NE(run.failure.find("running minimum"), std::string::npos) << run.failure;
+    std::printf("f_dt = 2: caught at step %llu: %s\n", static_cast<unsigned long long>(run.steps),
                 run.failure.c_str());
 }
 

@@ -32,7 +32,12 @@ TEST(GrowCli, BadInputExitsWithStatusTwoAndNamesTheValue) {
         {"--method ballistic", "--method = ballistic is outside the allowed range"},
         {"--dt-factor 0", "--dt-factor = 0 is outside the allowed range (0, inf)"},
         {"--k-ratio 2", "--k-ratio = 2 is outside the allowed range (0, 1]"},
-        {"--no-relax", "--no-relax = false is outside the allowed range"},
+        {"--no-relax", "--no-relax is for --method sticking only"},
+        {"--seed -1", "--seed = -1 is outside the allowed range [0, 18446744073709551615]"},
+        {"--seed 99999999999999999999999",
+         "--seed = 99999999999999999999999 is outside the allowed range [0, "
+         "18446744073709551615]"},
+
         {"--threads 0", "--threads = 0 is outside the allowed range [1, inf)"},
         {"--profile quick", "--profile = quick is outside the allowed range paper, fast"},
         {"--vdw-cutoff-radii 0.5",
@@ -117,6 +122,62 @@ TEST(GrowCli, TheProfileAndItsKnobsAreRecorded) {
     // fast file cannot be continued as a paper run).
     const auto mixed = run_dustgrow(base + "--resume --out " + dir + "/fast.h5");
     EXPECT_EQ(mixed.status, 2) << mixed.err;
+}
+
+// Runs that make no progress say so: a hopeless growth (projectiles at
+// 1e5 K bounce off) logs its plan and every attempt with its reason, then
+// fails naming the attempts; a sequential-sticking growth off a terminal logs
+// a line per tenth of the growth, not per monomer.
+TEST(GrowCli, AttemptsAndPlansAreLogged) {
+    const std::string dir = fresh_directory("grow_log");
+    const auto hopeless = run_dustgrow("grow --temperature-K 1e5 --n-monomers 3 --out " + dir +
+                                       "/h.h5 --settle-time-s 1e-6 --relax-time-s 1e-6");
+    EXPECT_EQ(hopeless.status, 1) << hopeless.err;
+    EXPECT_NE(hopeless.err.find("collision 1: dt "), std::string::npos) << hopeless.err;
+    EXPECT_NE(hopeless.err.find("the settle window takes"), std::string::npos) << hopeless.err;
+    EXPECT_NE(hopeless.err.find("collision 1: attempt 1: "), std::string::npos) << hopeless.err;
+    EXPECT_NE(hopeless.err.find("collision 1: attempt 100: "), std::string::npos)
+        << hopeless.err.substr(0, 2000);
+    EXPECT_NE(hopeless.err.find("100 attempts all ejected a monomer"), std::string::npos)
+        << hopeless.err.substr(hopeless.err.size() > 2000 ? hopeless.err.size() - 2000 : 0);
+    // What cannot finish is refused before it starts, with the numbers.
+    const auto bounded =
+        run_dustgrow("grow --n-monomers 3 --max-steps 1000 --out " + dir + "/b.h5" + quick);
+    EXPECT_EQ(bounded.status, 2);
+    EXPECT_NE(bounded.err.find("--max-steps = 1000 is outside the allowed range >= "),
+              std::string::npos)
+        << bounded.err;
+    EXPECT_NE(bounded.err.find("collision 1 would take up to"), std::string::npos) << bounded.err;
+    const auto stiff =
+        run_dustgrow("grow --n-monomers 3 --stiffness-const 1e16 --out " + dir + "/k.h5" + quick);
+    EXPECT_EQ(stiff.status, 2);
+    EXPECT_NE(stiff.err.find("raise --max-steps to run it anyway"), std::string::npos) << stiff.err;
+    const auto sticking =
+        run_dustgrow("grow --method sticking --n-monomers 300 --no-relax --out " + dir + "/s.h5");
+    ASSERT_EQ(sticking.status, 0) << sticking.err;
+    std::size_t lines = 0;
+    for (const char c : sticking.err) {
+        lines += c == '\n';
+    }
+    EXPECT_LE(lines, 13u) << sticking.err;
+    EXPECT_EQ(sticking.err.find("v 0 cm/s"), std::string::npos) << sticking.err;
+    EXPECT_NE(sticking.err.find("sticking: 299/299 monomers added"), std::string::npos)
+        << sticking.err;
+}
+
+// An archive or file on a full disk: the message says so.
+TEST(GrowCli, AFullDiskIsNamed) {
+    const std::string dir = fresh_directory("grow_full");
+    const std::string mount = dir + "/small";
+    ASSERT_EQ(std::system(("mkdir -p " + mount).c_str()), 0);
+    if (std::system(("mount -t tmpfs -o size=48k tmpfs " + mount + " 2>/dev/null").c_str()) != 0) {
+        GTEST_SKIP() << "cannot mount a small tmpfs here (needs root and mount rights)";
+    }
+    const auto full = run_dustgrow("grow --method sticking --n-monomers 3000 --no-relax --out " +
+                                   mount + "/big.h5");
+    std::system(("umount " + mount).c_str());
+    EXPECT_NE(full.status, 0);
+    EXPECT_NE(full.err.find("No space left on device"), std::string::npos) << full.err;
 }
 
 } // namespace

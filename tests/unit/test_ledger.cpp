@@ -103,10 +103,12 @@ TEST(Ledger, ReplaysWhatWasRecorded) {
     ASSERT_EQ(s.results.count(1), 1u);
     expect_equal(s.results.at(1), sample_record(1));
     EXPECT_EQ(s.starts.at(2), 1u);
-    EXPECT_TRUE(s.crashes.empty()); // task 2 was stopped, not crashed
+    EXPECT_TRUE(s.stalls.empty()); // task 2 was stopped, not interrupted
 }
 
-TEST(Ledger, StartsWithoutAnEndAreCrashes) {
+// A start without an end is a job death while the task ran: a stall (a
+// retry used) before its first checkpoint, an interruption (no retry) after.
+TEST(Ledger, StartsWithoutAnEndAreStallsOrInterruptions) {
     const std::string dir = testing::fresh_directory("ledger_crash");
     const std::string path = dir + "/c.ledger";
     {
@@ -116,7 +118,7 @@ TEST(Ledger, StartsWithoutAnEndAreCrashes) {
     }
     {
         Ledger ledger = Ledger::open(path, "p", "c");
-        EXPECT_EQ(ledger.state().crashes.at(7), 1u);
+        EXPECT_EQ(ledger.state().stalls.at(7), 1u);
         ledger.record_run("m", "s", 1);
         ledger.record_started(7, 0); // dies again
     }
@@ -127,7 +129,7 @@ TEST(Ledger, StartsWithoutAnEndAreCrashes) {
         ledger.record_progress(7, 3); // a checkpoint, then the job is killed
     }
     const LedgerState s = Ledger::read(path);
-    EXPECT_EQ(s.crashes.at(7), 2u); // the kill after progress costs no retry
+    EXPECT_EQ(s.stalls.at(7), 2u); // the kill after progress costs no retry
     EXPECT_EQ(s.interruptions.at(7), 1u);
     EXPECT_EQ(s.starts.at(7), 3u);
 }

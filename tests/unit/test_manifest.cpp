@@ -76,7 +76,7 @@ TEST(Manifest, DemoParses) {
     EXPECT_EQ(m.name, "demo");
     EXPECT_EQ(m.seed, 20261212U);
     EXPECT_EQ(m.archive, "demo.h5");
-    EXPECT_EQ(m.retries, 2U);
+    EXPECT_EQ(m.retries, 5U);
     EXPECT_EQ(m.profile, "paper");
     EXPECT_EQ(m.physics.settle_time_s, 5.0e-5);
     EXPECT_EQ(m.physics.relax_time_s, 5.0e-4);
@@ -308,7 +308,7 @@ TEST(Manifest, CampaignDefaultsAndRanges) {
                              "distribution = \"constant\"\nn_monomers = 4\nreplicas = 1\n");
     EXPECT_EQ(m.seed, 1U);
     EXPECT_EQ(m.archive, "x.h5");
-    EXPECT_EQ(m.retries, 2U);
+    EXPECT_EQ(m.retries, 5U);
     EXPECT_EQ(m.physics.relax_time_s, paper_profile().relax_time_s);
     EXPECT_EQ(m.metrics.size(), 8U);
     EXPECT_EQ(m.sets[0].temperatures_K, std::vector<double>{0.0});

@@ -106,4 +106,87 @@ TEST(MeasureCli, CheckpointsAreRefusedUnlessAsked) {
     EXPECT_NE(allowed.out.find("6 monomers"), std::string::npos) << allowed.out;
 }
 
+// What no growth can produce is refused, naming the pair and the overlap
+// (coincident centres; an overlap beyond 0.5 r_min), unless asked to measure
+// foreign data anyway; the bound of the fractal dimension makes a two-monomer
+// set with radii 1e7 apart end at once, with the metric undefined.
+TEST(MeasureCli, ImpossibleAggregatesAndUnboundedMetrics) {
+    const std::string dir = fresh_directory("measure_impossible");
+    std::ofstream(dir + "/coincident.txt") << "0 0 0 1e-5\n0 0 0 1e-5\n";
+    std::ofstream(dir + "/overlap.txt") << "0 0 0 1e-5\n1e-5 0 0 1e-5\n";
+    const auto coincident = run_dustgrow("measure " + dir + "/coincident.txt");
+    EXPECT_EQ(coincident.status, 2);
+    EXPECT_NE(coincident.err.find("monomers 0 and 1 = coincident centres"), std::string::npos)
+        << coincident.err;
+    const auto overlap = run_dustgrow("measure " + dir + "/overlap.txt");
+    EXPECT_EQ(overlap.status, 2);
+    EXPECT_NE(overlap.err.find("overlap 1e-05 cm (1 r_min)"), std::string::npos) << overlap.err;
+    EXPECT_NE(overlap.err.find("--allow-overlaps"), std::string::npos) << overlap.err;
+    const auto anyway =
+        run_dustgrow("measure --allow-overlaps --metrics anc " + dir + "/overlap.txt");
+    EXPECT_EQ(anyway.status, 0) << anyway.err;
+
+    std::ofstream(dir + "/span.txt") << "0 0 0 1e-5\n1.0000001e-5 0 0 1e-12\n";
+    const auto span = run_dustgrow("measure --json --metrics fractal_dim " + dir + "/span.txt");
+    EXPECT_EQ(span.status, 0) << span.err;
+    EXPECT_NE(span.out.find("\"value\": null"), std::string::npos) << span.out;
+    EXPECT_NE(span.out.find("max_box_tests_per_level"), std::string::npos) << span.out;
+}
+
+// Values out of range are refused with the range, never silently changed.
+TEST(MeasureCli, OutOfRangeValuesAreRefused) {
+    const std::string dir = fresh_directory("measure_ranges");
+    std::ofstream(dir + "/a.txt") << "0 0 0 1e-5\n2e-5 0 0 1e-5\n";
+    std::ofstream(dir + "/huge.txt") << "0 0 0 1e-5\n1e400 0 0 1e-5\n";
+    const auto twice = run_dustgrow("measure --metrics anc,anc " + dir + "/a.txt");
+    EXPECT_EQ(twice.status, 2);
+    EXPECT_NE(twice.err.find("anc is listed twice"), std::string::npos) << twice.err;
+    const auto huge = run_dustgrow("measure " + dir + "/huge.txt");
+    EXPECT_EQ(huge.status, 2);
+    EXPECT_NE(huge.err.find("'1e400' is outside the range of a double"), std::string::npos)
+        << huge.err;
+    for (const std::string seed : {"-1", "99999999999999999999999", "1.5", "+3", "0x10"}) {
+        const auto bad = run_dustgrow("measure --seed " + seed + " " + dir + "/a.txt");
+        EXPECT_EQ(bad.status, 2) << seed;
+        EXPECT_NE(bad.err.find("--seed = " + seed +
+                               " is outside the allowed range [0, "
+                               "18446744073709551615]"),
+                  std::string::npos)
+            << bad.err;
+    }
+    const auto largest =
+        run_dustgrow("measure --metrics anc --seed 18446744073709551615 " + dir + "/a.txt");
+    EXPECT_EQ(largest.status, 0) << largest.err;
+}
+
+// A file that is not one: an HDF5 file of another program (h5py writes its
+// string attributes as variable-length strings) and a dustgrow file whose
+// HDF5 header was overwritten are named as such, without binary junk.
+TEST(MeasureCli, ForeignAndDamagedFilesAreNamed) {
+    const std::string dir = fresh_directory("measure_foreign");
+    const std::string h5py = dir + "/h5py.h5";
+    const int written =
+        std::system(("/usr/bin/python3 -c \"import h5py; f = h5py.File('" + h5py +
+                     "', 'w'); f.attrs['format'] = 'something else'; f['x'] = [1.0]\" 2>/dev/null")
+                        .c_str());
+    if (written == 0) {
+        const auto r = run_dustgrow("measure " + h5py);
+        EXPECT_EQ(r.status, 2);
+        EXPECT_NE(r.err.find("not a dustgrow aggregate file"), std::string::npos) << r.err;
+    } else {
+        ADD_FAILURE() << "h5py is missing (tools/install-deps --tools installs it)";
+    }
+    const std::string grown = dir + "/grown.h5";
+    ASSERT_EQ(run_dustgrow("grow --method sticking --n-monomers 5 --out " + grown).status, 0);
+    std::string bytes = dustgrow::testing::read_file(grown);
+    for (std::size_t k = 0; k < 64; ++k) {
+        bytes[k] = static_cast<char>(0x11 * k + 1);
+    }
+    std::ofstream(dir + "/damaged.h5", std::ios::binary) << bytes;
+    const auto damaged = run_dustgrow("measure " + dir + "/damaged.h5");
+    EXPECT_EQ(damaged.status, 2);
+    EXPECT_NE(damaged.err.find("binary content at byte"), std::string::npos) << damaged.err;
+    EXPECT_LT(damaged.err.size(), 400u) << damaged.err;
+}
+
 } // namespace

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 
@@ -270,6 +271,78 @@ TEST(Metrics, DegenerateInputs) {
     EXPECT_THROW(measure(Metric::p_fes, bad), InputError);
     EXPECT_THROW(measure(Metric::anc, MonomerSet{}), InputError);
     EXPECT_THROW(parse_metric("p_xyz"), InputError);
+}
+
+// Every loop is bounded: radii 1e7 apart would need boxes down to 1e-12 cm
+// inside a sphere of 1e-5 cm; the fractal dimension stops at the bound of
+// sphere–box tests, undefined with the bound named, in bounded time.
+TEST(Metrics, BoxCountingIsBounded) {
+    const MonomerSet span{{{0, 0, 0}, {1.0000001e-5, 0, 0}}, {1e-5, 1e-12}};
+    const auto start = std::chrono::steady_clock::now();
+    const MetricResult r = measure(Metric::fractal_dim, span);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_FALSE(r.value.has_value());
+    EXPECT_NE(r.reason.find("max_box_tests_per_level"), std::string::npos) << r.reason;
+    EXPECT_LT(seconds, 30.0);
+    // The estimate of the tests it would make is exact where it is small.
+    EXPECT_EQ(box_tests(touching_pair(), {-1, -1, -1}, 4.0, 0), 2u);
+    EXPECT_EQ(box_tests(one_sphere(), {-0.7, -1.2, -0.9}, 2.0, 1), 8u);
+}
+
+// A stop requested while a metric runs ends it with Stopped (never a result),
+// for every metric that can run long.
+TEST(Metrics, StopRequestsEndLongMetrics) {
+    const MonomerSet set = testing::sticking_aggregate(300, RadiusDistribution::lognormal, 3);
+    const StopToken stop_now([] { return true; });
+    for (const Metric m :
+         {Metric::anc, Metric::fractal_dim, Metric::p_fee, Metric::p_ch, Metric::p_gcs}) {
+        EXPECT_THROW(compute_metric(m, set, {}, stop_now), Stopped) << to_string(m);
+    }
+    // Without a request: the same results as without a token.
+    const StopToken never([] { return false; });
+    for (const Metric m : all_metrics) {
+        const MetricResult a = measure(m, set);
+        const MetricResult b = compute_metric(m, set, {}, never);
+        EXPECT_EQ(a.value, b.value) << to_string(m);
+    }
+}
+
+// ANC on a cell grid counts exactly the pairs an all-pairs test counts.
+TEST(Metrics, ContactsOnACellGridEqualAllPairs) {
+    for (const RadiusDistribution d :
+         {RadiusDistribution::constant, RadiusDistribution::lognormal}) {
+        const MonomerSet set = testing::sticking_aggregate(200, d, 11);
+        std::uint64_t brute = 0;
+        for (std::size_t i = 0; i < set.radii_cm.size(); ++i) {
+            for (std::size_t j = i + 1; j < set.radii_cm.size(); ++j) {
+                const double reach = (set.radii_cm[i] + set.radii_cm[j]) * (1.0 + 1e-5);
+                brute += norm_squared(set.centres_cm[j] - set.centres_cm[i]) <= reach * reach;
+            }
+        }
+        const MetricResult r = measure(Metric::anc, set);
+        EXPECT_EQ(*r.contacts, brute);
+        EXPECT_GE(brute, set.radii_cm.size() - 1);
+    }
+}
+
+// What no growth can produce: overlaps beyond 0.5 r_min, coincident centres.
+TEST(Metrics, PhysicalOverlapsOnly) {
+    EXPECT_NO_THROW(require_physical_overlaps(touching_pair()));
+    EXPECT_NO_THROW(require_physical_overlaps(
+        testing::sticking_aggregate(100, RadiusDistribution::lognormal, 2)));
+    const MonomerSet coincident{{{1, 2, 3}, {5, 5, 5}, {1, 2, 3}}, {1, 1, 1}};
+    try {
+        require_physical_overlaps(coincident);
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.parameter(), "monomers 0 and 2");
+        EXPECT_EQ(e.value(), "coincident centres");
+    }
+    const MonomerSet deep{{{0, 0, 0}, {1.4, 0, 0}}, {1, 1}};
+    EXPECT_THROW(require_physical_overlaps(deep), InputError);
+    const MonomerSet shallow{{{0, 0, 0}, {1.6, 0, 0}}, {1, 1}};
+    EXPECT_NO_THROW(require_physical_overlaps(shallow));
 }
 
 } // namespace

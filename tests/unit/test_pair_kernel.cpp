@@ -199,6 +199,41 @@ TEST(Contact, ClampedSwitchNeverMoreThanStopsTheApproach) {
     EXPECT_EQ(pair_forces(a, b, d - 1e-12, c).elastic_dyn, unloading);
 }
 
+// Clamped friction: a slip slower than one step's Coulomb impulse gets the
+// force that stops it within the step, |v_t|/(κ Δt); a faster one the Coulomb
+// force μ_s |F_el|, with the literal friction's bits.
+TEST(Contact, ClampedFrictionNeverReversesASlip) {
+    PairCoefficients c = coefficients();
+    c.hamaker_erg = 0.0;
+    c.mu_roll = 0.0;
+    PairCoefficients literal = c;
+    literal.friction = Friction::literal;
+    const double ra = 1e-5;
+    const double rb = 2e-5;
+    const double d = ra + rb - 1e-8;
+    const MonomerKinematics a = at({}, ra);
+    const double elastic = 0.5 * c.k_out_dyn_cm * (ra + rb - d);
+    const double kappa = (1.0 / a.mass_g + 1.0 / at({}, rb).mass_g) *
+                         (1.0 + 2.5 * (d / (ra + rb)) * (d / (ra + rb)));
+    const double binding_speed = c.mu_slide * elastic * kappa * c.time_step_s;
+    for (const double fraction : {1e-3, 0.3, 0.999, 1.001, 30.0}) {
+        const MonomerKinematics b = moving({d, 0, 0}, {0, fraction * binding_speed, 0}, {}, rb);
+        const PairForces f = pair_forces(a, b, d, c);
+        const PairForces g = pair_forces(a, b, d, literal);
+        EXPECT_NEAR(g.force_on_a_dyn.y, c.mu_slide * elastic, 1e-12 * c.mu_slide * elastic);
+        if (fraction < 1.0) {
+            const double stop = fraction * binding_speed / (kappa * c.time_step_s);
+            EXPECT_NEAR(f.force_on_a_dyn.y, stop, 1e-9 * stop) << fraction;
+            // The impulse of one step stops the slip, no more.
+            EXPECT_LE(f.force_on_a_dyn.y * c.time_step_s * kappa,
+                      fraction * binding_speed * (1.0 + 1e-9));
+        } else {
+            EXPECT_EQ(f.force_on_a_dyn, g.force_on_a_dyn) << fraction;
+            EXPECT_EQ(f.torque_on_a_dyn_cm, g.torque_on_a_dyn_cm) << fraction;
+        }
+    }
+}
+
 TEST(Contact, VanDerWaalsIsHeldAtHminInContact) {
     const PairCoefficients c = coefficients();
     const double r = 1e-5;

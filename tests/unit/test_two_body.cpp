@@ -41,9 +41,9 @@ TEST(TwoBody, RestitutionIsTheSquareRootOfTheStiffnessRatio) {
 
 // The clamped switch (physics.md §3.2) keeps the restitution: A = 0, μ = 0,
 // head on (scale-free without cohesion, so the step and the contact phase are
-// varied, not the speed), within 1e-3 of √c at f_dt = 0.01 and 0.05; it
-// differs from the literal switch only where the clamp binds, at the turning
-// point.
+// varied, not the speed), within 1e-3 of √c at f_dt = 0.01 and 0.05, and
+// by little from the literal switch's (the clamp binds only near the turning
+// point, where the surplus would reverse the approach within a step).
 TEST(TwoBody, ClampedHysteresisKeepsTheRestitution) {
     const double k_ratio = 0.4;
     for (const double factor : {0.01, 0.05}) {
@@ -69,6 +69,7 @@ TEST(TwoBody, ClampedHysteresisKeepsTheRestitution) {
         std::printf("dt_factor %g: clamped restitution within %.2e of sqrt(c), at most %.2e "
                     "from the literal switch's\n",
                     factor, largest_error, largest_change);
+        EXPECT_LT(largest_change, factor == 0.01 ? 2e-4 : 3e-3);
     }
 }
 

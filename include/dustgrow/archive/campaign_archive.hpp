@@ -17,7 +17,7 @@
 ///                      n_monomers, replica, seed, status (complete | failed),
 ///                      failure_reason, parameters (canonical text), collisions,
 ///                      misses, ejections, dt_retries, steps, growth_wall_s,
-///                      metrics_wall_s, crash_retries, resumes.
+///                      metrics_wall_s, stalls, resumes.
 ///                      Datasets positions_cm (N×3), radii_cm (N).
 ///   /tasks/<id>/metrics  one attribute per computed metric (NaN: undefined,
 ///                      then <metric>_reason says why) and <metric>_radius_cm

@@ -5,7 +5,7 @@
 /// checksummed records, each fsync'd before the master goes on. Whatever the
 /// archive shows is derived from it, so the archive can always be rebuilt.
 ///
-/// File: the 8 bytes "DGLEDG01", then records
+/// File: the 8 bytes "DGLEDG02" ("DGLEDG01": the first wave's, read only), then records
 ///   u32 payload size | u8 type | payload | u64 stable_hash64(type, payload).
 /// Only the last record can be torn (appends are sequential); a torn tail is
 /// cut off on open. A bad record with more data after it is corruption, not
@@ -44,11 +44,15 @@ struct LedgerState {
     int format = 2;
     /// Results by task id (failed ones included).
     std::map<std::uint64_t, TaskRecord> results;
-    /// Attempts that ended without a result or a stop record and made no
-    /// checkpoint progress: crashes, each costing the task one retry.
-    std::map<std::uint64_t, std::uint32_t> crashes;
-    /// Attempts that ended uncleanly after checkpoint progress (a kill of the
-    /// whole job, say): lost work since the checkpoint, but no retry used.
+    /// Attempts that ended uncleanly (the job died while they ran: a later run
+    /// record, or a second start, with no result or stop between) without
+    /// checkpoint progress: stalls. A master cannot see its workers die (under
+    /// mpirun a dead rank ends every rank), so a stall says only that the job
+    /// died while the task ran; each costs the task one retry, so that a task
+    /// that kills the job every time is failed after `retries` of them.
+    std::map<std::uint64_t, std::uint32_t> stalls;
+    /// Attempts that ended uncleanly after checkpoint progress: lost work
+    /// since the checkpoint, but no retry used.
     std::map<std::uint64_t, std::uint32_t> interruptions;
     /// Times a task was started (any outcome).
     std::map<std::uint64_t, std::uint32_t> starts;

@@ -39,7 +39,7 @@ struct Manifest {
     std::string name;
     std::uint64_t seed = 0;
     std::string archive;       ///< default archive path (relative to the working directory)
-    std::uint32_t retries = 2; ///< crash retries per task
+    std::uint32_t retries = 5; ///< job deaths before a task's first checkpoint it may cause
     // [physics]
     std::string profile = "paper";
     PhysicsParameters physics;

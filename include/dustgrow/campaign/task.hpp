@@ -111,8 +111,10 @@ struct TaskResult {
     // Run facts (not functions of the task; excluded from comparisons).
     double growth_wall_s = 0.0; ///< summed over every run of the task
     double metrics_wall_s = 0.0;
-    std::uint32_t crash_retries = 0; ///< attempts lost to crashed workers
-    std::uint32_t resumes = 0;       ///< times continued from a checkpoint
+    /// Attempts lost because the job died while the task ran, before its
+    /// first checkpoint (each costs a retry; LedgerState::stalls).
+    std::uint32_t stalls = 0;
+    std::uint32_t resumes = 0; ///< times continued from a checkpoint
 };
 
 /// A finished task as the ledger and the archive keep it: where it sits,

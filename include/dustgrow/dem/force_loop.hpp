@@ -27,14 +27,14 @@ struct Contact {
 /// Contacts sorted by (a, b).
 using ContactList = std::vector<Contact>;
 
-/// How pairs found in contact but absent from the previous contact list start
-/// their loading history.
+/// Where the loading history (d_prev) of the force evaluation comes from.
 enum class HistoryStart {
-    /// Stepping: a pair that was not in contact one step ago has just touched,
-    /// so it is approaching (k_in).
+    /// Stepping: the previous contact list; a pair absent from it has just
+    /// touched (d_prev = ∞), so it loads with the whole surplus k_in − k_out.
     newly_touching,
-    /// Setting up (new particles, new collision): the history starts from the
-    /// current distance (physics.md §6.2.5), so the pair is not approaching (k_out).
+    /// Setting up a run (new particles, a new collision, physics.md §3.2 and
+    /// §6.2.5): every pair starts from its current distance, d_prev = d
+    /// (u = 0), so the first evaluation is unloading (k_out) throughout.
     current_distance,
 };
 

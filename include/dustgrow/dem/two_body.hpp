@@ -23,6 +23,8 @@ struct TwoBodySetup {
     double gap_cm = 1.0e-6;           ///< initial surface gap
     std::optional<double> time_s;     ///< simulated time; unset: the default stop rule
     int threads = 1;
+    /// A run that could take more steps is refused before it starts.
+    std::uint64_t max_steps = default_max_steps;
 };
 
 /// Default stop rule: end when the monomers have separated for good, or this

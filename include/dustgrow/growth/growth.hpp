@@ -11,6 +11,7 @@
 #include "dustgrow/dem/particles.hpp"
 #include "dustgrow/growth/failure_watch.hpp"
 #include "dustgrow/growth/parameters.hpp"
+#include "dustgrow/physics/stiffness.hpp"
 
 #include <atomic>
 #include <cstdint>
@@ -129,6 +130,14 @@ struct GrowthControl {
     std::function<void(std::uint32_t index, std::uint32_t halvings, std::uint64_t steps,
                        const std::string& failure)>
         on_retry;
+    /// What a collision (index from 1) or the relaxation (0) is doing, for a
+    /// log: the step and steps it plans when it starts, each miss and each
+    /// ejection with the steps it threw away.
+    std::function<void(std::uint32_t index, const std::string& event)> on_event;
+    /// A collision or relaxation that would take more steps than this is
+    /// refused before it starts (InputError naming the numbers): what cannot
+    /// finish. The stability cases of accuracy.md take at most ~3e8.
+    std::uint64_t max_steps = default_max_steps;
 };
 
 enum class GrowthStatus { complete, stopped };

@@ -4,8 +4,12 @@
 /// The eight structure metrics of metrics.md, as pure functions of monomer
 /// centres and radii (one material density). Each porosity is
 /// P = 1 − (r_eff/R)³ for its own R, with r_eff = (Σ rᵢ³)^{1/3}. A metric that
-/// cannot be computed for an input is "undefined" with the reason.
+/// cannot be computed for an input is "undefined" with the reason. Every loop
+/// is bounded (a metric that would exceed its bound is undefined, with the
+/// bound named), and the long ones poll a StopToken: a requested stop throws
+/// Stopped, which is never a result.
 
+#include "dustgrow/core/stop.hpp"
 #include "dustgrow/core/vec3.hpp"
 
 #include <cstdint>
@@ -24,6 +28,12 @@ struct MonomerSet {
 
 /// Throws InputError for an empty set, a non-finite value or a radius ≤ 0.
 void validate(const MonomerSet& set);
+
+/// What no growth can produce (physics.md §6.3 fails a run beyond it): two
+/// monomers whose overlap exceeds 0.5 r_min (coincident centres included).
+/// Throws InputError naming the first such pair and its overlap. A cell grid,
+/// so linear in N.
+void require_physical_overlaps(const MonomerSet& set);
 
 /// r_eff = (Σ rᵢ³)^{1/3}.
 double effective_radius_cm(const MonomerSet& set);
@@ -90,18 +100,31 @@ struct MetricOptions {
 void validate(const MetricOptions& options);
 
 // One function per metric (each in its own file).
-MetricResult average_number_of_contacts(const MonomerSet& set, double contact_tolerance);
-MetricResult fractal_dimension(const MonomerSet& set);
+MetricResult average_number_of_contacts(const MonomerSet& set, double contact_tolerance,
+                                        const StopToken& stop = {});
+MetricResult fractal_dimension(const MonomerSet& set, const StopToken& stop = {});
 MetricResult equivalent_ellipsoid_porosity(const MonomerSet& set, InertiaMode mode);
 MetricResult gyration_porosity(const MonomerSet& set, InertiaMode mode);
 MetricResult enclosing_sphere_porosity(const MonomerSet& set);
 MetricResult enclosing_ellipsoid_porosity(const MonomerSet& set, std::uint32_t points_per_sphere,
-                                          double tolerance);
-MetricResult convex_hull_porosity(const MonomerSet& set, std::uint32_t points_per_sphere);
-MetricResult cross_section_porosity(const MonomerSet& set, const MetricOptions& options);
+                                          double tolerance, const StopToken& stop = {});
+MetricResult convex_hull_porosity(const MonomerSet& set, std::uint32_t points_per_sphere,
+                                  const StopToken& stop = {});
+MetricResult cross_section_porosity(const MonomerSet& set, const MetricOptions& options,
+                                    const StopToken& stop = {});
 
 /// Dispatches to the functions above.
-MetricResult compute_metric(Metric metric, const MonomerSet& set, const MetricOptions& options);
+MetricResult compute_metric(Metric metric, const MonomerSet& set, const MetricOptions& options,
+                            const StopToken& stop = {});
+
+/// The most sphere–box tests the fractal dimension makes at one box level:
+/// where the radii span so wide a range that the boxes needed to resolve the
+/// smallest monomer would be too many within the largest, the metric is
+/// undefined with this bound named.
+inline constexpr std::uint64_t max_box_tests_per_level = 20000000;
+/// The most grid rows the grid method of P_gcs counts across one shadow
+/// (where r_min is tiny against the aggregate, the metric is undefined).
+inline constexpr std::uint64_t max_grid_rows = 200000;
 
 // Building blocks, public for tests and tools.
 
@@ -112,7 +135,11 @@ void append_fibonacci_points(const Vec3& centre, double radius, std::uint32_t n,
 /// Number of boxes of side `root_side`/2^level of the cube anchored at
 /// `root_corner` that intersect some sphere (exact sphere–box test).
 std::uint64_t count_boxes(const MonomerSet& set, const Vec3& root_corner, double root_side,
-                          int level);
+                          int level, const StopToken& stop = {});
+/// The sphere–box tests count_boxes() would make at that level (each sphere
+/// against the boxes its bounding box overlaps), saturating at 2^64 − 1.
+std::uint64_t box_tests(const MonomerSet& set, const Vec3& root_corner, double root_side,
+                        int level);
 
 /// Eigenvalues I₁ ≥ I₂ ≥ I₃ of the inertia tensor about the centre of mass
 /// divided by 0.4 M r_eff² (the α of metrics.md §3), masses ∝ r³.
@@ -140,7 +167,8 @@ struct Ellipsoid {
     double semi_axes[3]; ///< descending
     int iterations;
 };
-Ellipsoid minimum_volume_enclosing_ellipsoid(const std::vector<Vec3>& points, double tolerance);
+Ellipsoid minimum_volume_enclosing_ellipsoid(const std::vector<Vec3>& points, double tolerance,
+                                             const StopToken& stop = {});
 
 /// Vertices of the convex hull of points (Qhull) and its volume.
 struct Hull {

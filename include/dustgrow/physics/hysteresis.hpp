@@ -5,6 +5,8 @@
 
 namespace dustgrow {
 
+/// The discrete forms of the model's switches (physics.md §3.2–3.4).
+
 /// The loading/unloading switch of the contact spring (physics.md §3.2).
 enum class Hysteresis : std::uint8_t {
     /// The default: the loading surplus k_in − k_out is limited to what stops
@@ -12,6 +14,19 @@ enum class Hysteresis : std::uint8_t {
     clamped,
     /// The paper's switch stepped literally (k_in whenever d < d_prev); kept
     /// so that the accuracy report can measure what the clamp changes.
+    literal,
+};
+
+/// The discrete form of kinetic Coulomb friction (sliding §3.3, rolling §3.4).
+enum class Friction : std::uint8_t {
+    /// The default: the friction force is limited to what stops the slip (or
+    /// the rolling) within one step, so it never reverses it. Stepped
+    /// literally, a friction of fixed magnitude overshoots every slip slower
+    /// than one step's impulse and chatters about v_t = 0, feeding energy in
+    /// by ~(μ |F_el| Δt)²/(2 m) per step and contact; as Δt → 0 both are the
+    /// continuous model (whose motion at v_t = 0 is the sliding mode).
+    clamped,
+    /// The reference code's friction stepped as written.
     literal,
 };
 

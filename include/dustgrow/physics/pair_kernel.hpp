@@ -35,6 +35,8 @@ struct PairCoefficients {
     double k_out_dyn_cm = 0.0; ///< spring constant otherwise (unloading)
     /// How the spring switches between k_in and k_out (physics.md §3.2).
     Hysteresis hysteresis = Hysteresis::clamped;
+    /// The discrete form of sliding and rolling friction.
+    Friction friction = Friction::clamped;
     /// Δt of the run, which the clamped switch needs (the surplus may stop the
     /// approach within one step); System keeps it equal to its time step,
     /// halvings included.
@@ -123,38 +125,69 @@ DUSTGROW_HD inline double vdw_far_force_over_distance(double distance_squared, d
     return hamaker_erg * (32.0 / 3.0) * radius_cubed_product / (d1d2 * d1d2);
 }
 
-/// Van der Waals potential energy consistent with vdw_force_dyn (§3.1):
-///   U(h) = −(A/6)[2 r_a r_b/D₁ + 2 r_a r_b/D₂ + ln(D₁/D₂)] for h ≥ h_min,
-///   U(h) = U(h_min) − F(h_min)(h_min − h) below.
+/// The bracket of the van der Waals potential (below), and the sum of the
+/// magnitudes of the parts it adds up (the scale of its rounding).
+struct VdwBracket {
+    double value = 0.0;
+    double magnitude = 0.0;
+};
+
 /// With x = 4 r_a r_b / D₂ (and 1 − x = D₁/D₂) the bracket is
 /// g(x) = x/(2(1−x)) + x/2 + ln(1−x) = Σ_{n≥3} (1/2 − 1/n) xⁿ; the series is
 /// used for small x, where the closed form would cancel to z⁻⁶ from z⁻² terms.
-DUSTGROW_HD inline double vdw_potential_erg(double radius_a_cm, double radius_b_cm, double gap_cm,
-                                            double hamaker_erg, double h_min_cm) {
-    const double clamped_gap = gap_cm > h_min_cm ? gap_cm : h_min_cm;
+DUSTGROW_HD inline VdwBracket vdw_bracket(double radius_a_cm, double radius_b_cm,
+                                          double clamped_gap_cm) {
     const double sum = radius_a_cm + radius_b_cm;
     const double difference = radius_a_cm - radius_b_cm;
-    const double z = sum + clamped_gap;
-    const double d1 = clamped_gap * (z + sum);
+    const double z = sum + clamped_gap_cm;
+    const double d1 = clamped_gap_cm * (z + sum);
     const double d2 = (z - difference) * (z + difference);
     const double x = 4.0 * radius_a_cm * radius_b_cm / d2;
-    double bracket = 0.0;
+    VdwBracket out;
     if (x < 0.125) {
         double power = x * x * x;
         for (int n = 3; n < 40; ++n) {
-            bracket += (0.5 - 1.0 / n) * power;
+            out.value += (0.5 - 1.0 / n) * power;
             power *= x;
         }
+        out.magnitude = out.value; // a sum of positive terms
     } else {
         const double one_minus_x = d1 / d2;
-        bracket = 0.5 * x / one_minus_x + 0.5 * x + std::log(one_minus_x);
+        const double logarithm = std::log(one_minus_x);
+        out.value = 0.5 * x / one_minus_x + 0.5 * x + logarithm;
+        out.magnitude = 0.5 * x / one_minus_x + 0.5 * x - logarithm;
     }
-    double energy = -(hamaker_erg / 6.0) * bracket;
+    return out;
+}
+
+/// Van der Waals potential energy consistent with vdw_force_dyn (§3.1):
+///   U(h) = −(A/6)[2 r_a r_b/D₁ + 2 r_a r_b/D₂ + ln(D₁/D₂)] for h ≥ h_min,
+///   U(h) = U(h_min) − F(h_min)(h_min − h) below (the bracket: vdw_bracket()).
+DUSTGROW_HD inline double vdw_potential_erg(double radius_a_cm, double radius_b_cm, double gap_cm,
+                                            double hamaker_erg, double h_min_cm) {
+    const double clamped_gap = gap_cm > h_min_cm ? gap_cm : h_min_cm;
+    double energy = -(hamaker_erg / 6.0) * vdw_bracket(radius_a_cm, radius_b_cm, clamped_gap).value;
     if (gap_cm < h_min_cm) {
         energy -= vdw_force_dyn(radius_a_cm, radius_b_cm, h_min_cm, hamaker_erg, h_min_cm) *
                   (h_min_cm - gap_cm);
     }
     return energy;
+}
+
+/// The sum of the magnitudes of the parts vdw_potential_erg() adds up (the
+/// bracket's terms and, below h_min, the held force's linear term): the scale
+/// of its rounding, which the energy rule's floor (physics.md §6.3) counts.
+DUSTGROW_HD inline double vdw_potential_magnitude_erg(double radius_a_cm, double radius_b_cm,
+                                                      double gap_cm, double hamaker_erg,
+                                                      double h_min_cm) {
+    const double clamped_gap = gap_cm > h_min_cm ? gap_cm : h_min_cm;
+    double magnitude =
+        (hamaker_erg / 6.0) * vdw_bracket(radius_a_cm, radius_b_cm, clamped_gap).magnitude;
+    if (gap_cm < h_min_cm) {
+        magnitude += vdw_force_dyn(radius_a_cm, radius_b_cm, h_min_cm, hamaker_erg, h_min_cm) *
+                     (h_min_cm - gap_cm);
+    }
+    return magnitude;
 }
 
 /// Energy stored in the half-overlap spring (§3.2): k δ²/4.
@@ -168,7 +201,9 @@ struct MonomerKinematics {
     Vec3 velocity_cm_s;
     Vec3 spin_rad_s;
     double radius_cm = 0.0;
-    double mass_g = 0.0; ///< the clamped hysteresis needs the pair's reduced mass
+    /// The clamped hysteresis needs the pair's reduced mass: set it (0 would
+    /// silently make the clamp never bind, i.e. the literal switch).
+    double mass_g = 0.0;
 };
 
 /// Magnitude of the elastic force |F_el| of a pair with overlap δ > 0
@@ -184,14 +219,14 @@ struct MonomerKinematics {
 /// value rearranged, so that where it does not bind it gives the literal
 /// switch's bits. Branch-free in the pair's values (selects only).
 DUSTGROW_HD inline double elastic_force_dyn(double overlap_cm, double distance_cm,
-                                            double previous_distance_cm, double mass_a_g,
-                                            double mass_b_g, const PairCoefficients& c) {
+                                            double previous_distance_cm, double reduced_mass_g,
+                                            const PairCoefficients& c) {
     const bool loading = distance_cm < previous_distance_cm;
     const double unloading = 0.5 * c.k_out_dyn_cm * overlap_cm;
     const double full = 0.5 * c.k_in_dyn_cm * overlap_cm;
-    // μ_ab u/Δt = m_a m_b (d_prev − d) / ((m_a + m_b) Δt²): ∞ for d_prev = ∞.
-    const double stopping = mass_a_g * mass_b_g * (previous_distance_cm - distance_cm) /
-                            ((mass_a_g + mass_b_g) * (c.time_step_s * c.time_step_s));
+    // μ_ab u/Δt = μ_ab (d_prev − d)/Δt²: ∞ for d_prev = ∞.
+    const double stopping =
+        reduced_mass_g * (previous_distance_cm - distance_cm) / (c.time_step_s * c.time_step_s);
     const double clamped = unloading + stopping;
     const double loaded = c.hysteresis == Hysteresis::literal ? full
                           : clamped < full                    ? clamped
@@ -229,8 +264,9 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
                double previous_distance_cm, const PairCoefficients& c) {
     ContactForces out;
     out.loading = distance_cm < previous_distance_cm;
+    const double reduced_mass = a.mass_g * b.mass_g / (a.mass_g + b.mass_g); // μ_ab
     const double elastic =
-        elastic_force_dyn(overlap_cm, distance_cm, previous_distance_cm, a.mass_g, b.mass_g, c);
+        elastic_force_dyn(overlap_cm, distance_cm, previous_distance_cm, reduced_mass, c);
     out.elastic_dyn = elastic;
     const Vec3 normal = separation * inverse_distance;
     out.force_on_a_dyn = -elastic * normal; // pushes a away from b
@@ -249,7 +285,17 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
                               (a.velocity_cm_s + cross(a.spin_rad_s, lever_a));
         const Vec3 tangential = relative - dot(relative, normal) * normal;
         const double speed = std::sqrt(norm_squared(tangential));
-        const double scale = c.mu_slide * elastic / speed;
+        // Clamped: at most the force that stops the slip within one step,
+        // |v_t|/(κ Δt) with κ = (1/m_a + 1/m_b)(1 + 2.5 (d/(r_a + r_b))²) the
+        // contact point's response to a tangential impulse (solid spheres,
+        // I = 0.4 m r²): written as a bound on |F|/|v_t|, so that where it does
+        // not bind the result is the literal friction's bits.
+        const double ratio = distance_cm * inverse_sum; // d/(r_a + r_b)
+        const double stop_scale = reduced_mass / ((1.0 + 2.5 * ratio * ratio) * c.time_step_s);
+        const double coulomb_scale = c.mu_slide * elastic / speed;
+        const double scale = c.friction == Friction::literal ? coulomb_scale
+                             : stop_scale < coulomb_scale    ? stop_scale
+                                                             : coulomb_scale;
         slide = tangential * (speed > friction_speed_floor_cm_s ? scale : 0.0);
         out.force_on_a_dyn += slide;
     }
@@ -263,8 +309,17 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
             separation * (2.0 * a.radius_cm * b.radius_cm * inverse_sum * inverse_sum); // ℓ n̂
         const Vec3 rolling = cross(a.spin_rad_s - b.spin_rad_s, couple_lever); // ℓ (ω_d × n̂)
         const double speed = std::sqrt(norm_squared(rolling));
-        const double scale = -c.mu_roll * elastic / speed;
-        const Vec3 roll = rolling * (speed > friction_speed_floor_cm_s ? scale : 0.0);
+        // Clamped: at most what stops the rolling within one step, |w|/(ℓ²
+        // (1/I_a + 1/I_b) Δt) for w = ℓ (ω_d × n̂), I = 0.4 m r².
+        const double lever_squared = norm_squared(couple_lever);
+        const double inverse_inertias = 2.5 / (a.mass_g * a.radius_cm * a.radius_cm) +
+                                        2.5 / (b.mass_g * b.radius_cm * b.radius_cm);
+        const double stop_scale = 1.0 / (lever_squared * inverse_inertias * c.time_step_s);
+        const double coulomb_scale = c.mu_roll * elastic / speed;
+        const double magnitude = c.friction == Friction::literal ? coulomb_scale
+                                 : stop_scale < coulomb_scale    ? stop_scale
+                                                                 : coulomb_scale;
+        const Vec3 roll = rolling * (speed > friction_speed_floor_cm_s ? -magnitude : 0.0);
         const Vec3 couple = cross(couple_lever, roll);
         out.torque_on_a_dyn_cm += couple;
         out.torque_on_b_dyn_cm -= couple;

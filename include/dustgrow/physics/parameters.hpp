@@ -15,7 +15,8 @@ namespace dustgrow {
 ///      code's rolling torques, E_low judged window by window);
 ///   2: physics.md §3.2 clamped hysteresis (or `hysteresis = literal`),
 ///      §3.4–3.5 the rolling couple, §6.3 the accumulated energy rule with
-///      its rounding floor.
+///      its rounding floor, and clamped friction (or `friction = literal`:
+///      the discrete form of §3.3–3.4 that never reverses a slip).
 inline constexpr std::uint32_t current_model_revision = 2;
 
 /// Parameters of the model (physics.md §1), cgs, units in every name. The
@@ -52,6 +53,9 @@ struct PhysicsParameters {
     /// The loading switch of the contact spring (§3.2): clamped in every
     /// profile; `literal` to measure what the clamp changes.
     Hysteresis hysteresis = Hysteresis::clamped;
+    /// The discrete form of sliding and rolling friction: clamped in every
+    /// profile; `literal` to measure what the clamp changes.
+    Friction friction = Friction::clamped;
     /// The model revision the parameters belong to (current_model_revision
     /// for everything this code runs; files of older code read back with theirs).
     std::uint32_t model_revision = current_model_revision;
@@ -60,6 +64,9 @@ struct PhysicsParameters {
 std::string_view to_string(Hysteresis hysteresis);
 /// Throws InputError naming the text and the allowed values ("clamped", "literal").
 Hysteresis parse_hysteresis(std::string_view text);
+std::string_view to_string(Friction friction);
+/// Throws InputError naming the text and the allowed values ("clamped", "literal").
+Friction parse_friction(std::string_view text);
 /// What a model revision changed, for messages that refuse to mix revisions.
 std::string_view describe_model_revision(std::uint32_t revision);
 

@@ -4,6 +4,9 @@
 #include "dustgrow/physics/pair_kernel.hpp"
 #include "dustgrow/physics/parameters.hpp"
 
+#include <cstdint>
+#include <string>
+
 namespace dustgrow {
 
 /// Spring constants and time step of one collision (physics.md §4).
@@ -22,6 +25,17 @@ double reference_speed_cm_s(double projectile_speed_cm_s);
 /// Throws InputError for non-positive radii or reference speed.
 StiffnessAndStep stiffness_and_step(const PhysicsParameters& physics, double r_min_cm,
                                     double r_max_cm, double reference_speed_cm_s);
+
+/// The default bound on the steps of one run (a collision, the relaxation, a
+/// two-body collision): what would take longer is refused before it starts.
+/// The stability cases of accuracy.md take at most ~3e8 steps.
+inline constexpr std::uint64_t default_max_steps = 10000000000ULL;
+
+/// The steps a run of `time_s` takes at `dt_s` (rounded up), or throws
+/// InputError("max_steps", ...) when they exceed `max_steps`, naming `what`
+/// and the numbers.
+std::uint64_t steps_within_bound(const std::string& what, double time_s, double dt_s,
+                                 std::uint64_t max_steps);
 
 /// The pair-kernel coefficients of a run with these physics and springs.
 PairCoefficients pair_coefficients(const PhysicsParameters& physics,
