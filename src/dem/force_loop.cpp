@@ -50,20 +50,48 @@ inline FarPair far_pair(double dx, double dy, double dz, double ri, double rj, d
 /// van der Waals force on i of pairs beyond the near limit, summed into
 /// row_sum and subtracted from reaction_* (the force on j); near[k] < 0 marks
 /// the near pairs, which the caller evaluates with near_pair_forces().
+/// Culled: the van der Waals cut-off as a mask (a pair beyond it, neither of
+/// its monomers the exact one, adds ±0, which leaves every sum as it is: the
+/// sums start at +0 and never become −0), so
+/// the row gives the bits of far_field_list_row() over any list that holds
+/// every pair within the cut-off.
+template <bool Culled>
 void far_field_row(std::size_t count, double xi, double yi, double zi, double ri, double r3i,
                    const double* __restrict xj, const double* __restrict yj,
                    const double* __restrict zj, const double* __restrict rj,
-                   const double* __restrict r3j, double hamaker, double h_min,
-                   double* __restrict near, double* __restrict reaction_x,
-                   double* __restrict reaction_y, double* __restrict reaction_z, Vec3& row_sum) {
+                   const double* __restrict r3j, double hamaker, double h_min, double cutoff,
+                   std::size_t first, bool row_exact, std::uint32_t exact, double* __restrict near,
+                   double* __restrict reaction_x, double* __restrict reaction_y,
+                   double* __restrict reaction_z, Vec3& row_sum) {
     double sx[lanes] = {};
     double sy[lanes] = {};
     double sz[lanes] = {};
+    const auto pair = [&](std::size_t k) {
+        if constexpr (Culled) {
+            const double dx = xj[k] - xi;
+            const double dy = yj[k] - yi;
+            const double dz = zj[k] - zi;
+            const double distance_squared = dx * dx + dy * dy + dz * dz;
+            const double radius_sum = ri + rj[k];
+            const double limit = vdw_near_limit_squared(radius_sum, h_min);
+            const double far = vdw_far_force_over_distance(distance_squared, radius_sum, ri - rj[k],
+                                                           r3i * r3j[k], hamaker);
+            const bool culled = !row_exact && first + k != exact &&
+                                distance_squared > vdw_cutoff_distance_squared(ri, rj[k], cutoff);
+            // far_pair() with the cut-off folded into its select: a culled
+            // pair's force is dx·0 = ±0, which adds nothing to any sum.
+            const double scale = distance_squared < limit || culled ? 0.0 : far;
+            return FarPair{dx * scale, dy * scale, dz * scale, distance_squared - limit,
+                           distance_squared};
+        } else {
+            return far_pair(xj[k] - xi, yj[k] - yi, zj[k] - zi, ri, rj[k], r3i, r3j[k], hamaker,
+                            h_min);
+        }
+    };
     std::size_t k = 0;
     for (; k + lanes <= count; k += lanes) {
         for (std::size_t l = 0; l < lanes; ++l) {
-            const FarPair p = far_pair(xj[k + l] - xi, yj[k + l] - yi, zj[k + l] - zi, ri,
-                                       rj[k + l], r3i, r3j[k + l], hamaker, h_min);
+            const FarPair p = pair(k + l);
             sx[l] += p.fx;
             sy[l] += p.fy;
             sz[l] += p.fz;
@@ -74,8 +102,7 @@ void far_field_row(std::size_t count, double xi, double yi, double zi, double ri
         }
     }
     for (std::size_t l = 0; k < count; ++k, ++l) {
-        const FarPair p =
-            far_pair(xj[k] - xi, yj[k] - yi, zj[k] - zi, ri, rj[k], r3i, r3j[k], hamaker, h_min);
+        const FarPair p = pair(k);
         sx[l] += p.fx;
         sy[l] += p.fy;
         sz[l] += p.fz;
@@ -289,6 +316,12 @@ void ForceLoop::plan(std::size_t n) {
         chunks_[c].reaction_x.resize(span);
         chunks_[c].reaction_y.resize(span);
         chunks_[c].reaction_z.resize(span);
+        std::size_t chunk_pairs = 0;
+        for (std::size_t i = bounds_[c]; i < bounds_[c + 1]; ++i) {
+            chunk_pairs += n - 1 - i;
+        }
+        chunks_[c].near_a.resize(chunk_pairs);
+        chunks_[c].near_b.resize(chunk_pairs);
     }
     for (Scratch& s : scratch_) {
         s.near.resize(n);
@@ -360,25 +393,31 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
     const std::size_t begin = bounds_[chunk];
     const std::size_t end = bounds_[chunk + 1];
     ChunkWork& work = chunks_[chunk];
-    work.near_a.clear();
-    work.near_b.clear();
     const bool with_vdw = c.hamaker_erg != 0.0;
     if (with_vdw) { // without van der Waals the reaction buffers are not used
         std::fill(work.reaction_x.begin(), work.reaction_x.end(), 0.0);
         std::fill(work.reaction_y.begin(), work.reaction_y.end(), 0.0);
         std::fill(work.reaction_z.begin(), work.reaction_z.end(), 0.0);
     }
+    // Near pairs are appended without a capacity check: the arrays are sized
+    // in plan() for the chunk's every pair.
+    std::uint32_t* near_a = work.near_a.data();
+    std::uint32_t* near_b = work.near_b.data();
+    std::size_t found = 0;
 
     // Far field, row by row; near pairs are collected.
     const bool culled = with_vdw && c.vdw_cutoff_radii > 0.0;
     for (std::size_t i = begin; i < end; ++i) {
         const std::size_t first = i + 1;
         const std::size_t offset = first - begin;
-        if (culled) {
-            const std::uint32_t* list = list_.j.data() + list_.start[i];
-            const std::size_t count = list_.start[i + 1] - list_.start[i];
+        const std::size_t row = n - first;
+        const auto row_i = static_cast<std::uint32_t>(i);
+        const std::uint32_t* list = culled ? list_.j.data() + list_.start[i] : nullptr;
+        const std::size_t listed = culled ? list_.start[i + 1] - list_.start[i] : 0;
+        if (culled && walk_list(listed, row)) {
+            ++work.rows_walked;
             Vec3 row_sum;
-            far_field_list_row(list, count, first, state.x[i], state.y[i], state.z[i],
+            far_field_list_row(list, listed, first, state.x[i], state.y[i], state.z[i],
                                state.radius_cm[i], radius_cubed_[i], state.x.data(), state.y.data(),
                                state.z.data(), state.radius_cm.data(), radius_cubed_.data(),
                                c.hamaker_erg, c.h_min_cm, c.vdw_cutoff_radii, i == c.exact_index,
@@ -389,44 +428,49 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
             work.reaction_y[i - begin] += row_sum.y;
             work.reaction_z[i - begin] += row_sum.z;
             const double* near = scratch.near.data();
-            for (std::size_t t = 0; t < count; ++t) {
+            for (std::size_t t = 0; t < listed; ++t) {
                 if (near[t] < 0.0) {
-                    work.near_a.push_back(static_cast<std::uint32_t>(i));
-                    work.near_b.push_back(list[t]);
+                    near_a[found] = row_i;
+                    near_b[found] = list[t];
+                    ++found;
                 }
             }
             continue;
         }
-        const std::size_t count = n - first;
         if (with_vdw) {
+            work.rows_whole += culled ? 1 : 0;
             Vec3 row_sum;
-            far_field_row(
-                count, state.x[i], state.y[i], state.z[i], state.radius_cm[i], radius_cubed_[i],
-                state.x.data() + first, state.y.data() + first, state.z.data() + first,
-                state.radius_cm.data() + first, radius_cubed_.data() + first, c.hamaker_erg,
-                c.h_min_cm, scratch.near.data(), work.reaction_x.data() + offset,
-                work.reaction_y.data() + offset, work.reaction_z.data() + offset, row_sum);
+            const auto row_function = culled ? far_field_row<true> : far_field_row<false>;
+            row_function(row, state.x[i], state.y[i], state.z[i], state.radius_cm[i],
+                         radius_cubed_[i], state.x.data() + first, state.y.data() + first,
+                         state.z.data() + first, state.radius_cm.data() + first,
+                         radius_cubed_.data() + first, c.hamaker_erg, c.h_min_cm,
+                         c.vdw_cutoff_radii, first, i == c.exact_index, c.exact_index,
+                         scratch.near.data(), work.reaction_x.data() + offset,
+                         work.reaction_y.data() + offset, work.reaction_z.data() + offset, row_sum);
             work.reaction_x[i - begin] += row_sum.x;
             work.reaction_y[i - begin] += row_sum.y;
             work.reaction_z[i - begin] += row_sum.z;
         } else {
-            contact_row(count, state.x[i], state.y[i], state.z[i], state.radius_cm[i],
+            contact_row(row, state.x[i], state.y[i], state.z[i], state.radius_cm[i],
                         state.x.data() + first, state.y.data() + first, state.z.data() + first,
                         state.radius_cm.data() + first, scratch.near.data());
         }
         const double* near = scratch.near.data();
-        for (std::size_t k = 0; k < count; ++k) {
+        for (std::size_t k = 0; k < row; ++k) {
             if (near[k] < 0.0) {
-                work.near_a.push_back(static_cast<std::uint32_t>(i));
-                work.near_b.push_back(static_cast<std::uint32_t>(first + k));
+                near_a[found] = row_i;
+                near_b[found] = static_cast<std::uint32_t>(first + k);
+                ++found;
             }
         }
     }
+    work.near_count = found;
 
     // Near pairs: their loading history (from the previous contact list,
     // sorted, so one forward merge), then all of them with the one-pair
     // kernel in one vectorised loop.
-    const std::size_t count = work.near_a.size();
+    const std::size_t count = work.near_count;
     work.near_previous.resize(count);
     for (AlignedVector& column : work.near_out) {
         column.resize(count);
@@ -535,7 +579,7 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
     for (std::size_t chunk = 0; chunk < chunks; ++chunk) {
         const ChunkWork& work = chunks_[chunk];
         const auto out = [&work](Column column) { return work.near_out[column].data(); };
-        const std::size_t count = work.near_a.size();
+        const std::size_t count = work.near_count;
         for (std::size_t t = 0; t < count; ++t) {
             const bool touching = out(Column::contact)[t] != 0.0;
             if (!touching && c.hamaker_erg == 0.0) {

@@ -219,6 +219,64 @@ TEST(VdwCutoff, NeighbourListRebuildsNeverMissAContact) {
     (void)r0;
 }
 
+// The cut-off's two row paths (the Verlet-list walk and the all-pairs row with
+// the cut-off as a mask) and the automatic choice between them give the same
+// bits, step after step, for a shaken lognormal cluster whose pairs enter and
+// leave contact, the near band and the cut-off, with friction and an exact
+// (never culled) particle, on one thread and on two with small chunks.
+TEST(VdwCutoff, EveryRowPathGivesTheSameBits) {
+    using Path = ForceLoopOptions::CutoffPath;
+    RandomStream rng(3, 5, 8, 0);
+    ParticleState s = testing::random_cluster(60, 4, true, 1.0e-3, 20.0);
+    // Spread it: a gas around a core, so rows range from nearly full lists
+    // to nearly empty ones and the automatic rule takes both paths.
+    for (std::size_t i = 30; i < s.size(); ++i) {
+        s.x[i] *= 3.0;
+        s.y[i] *= 3.0;
+        s.set_velocity(i, testing::random_direction(rng) * rng.uniform(50.0, 300.0));
+    }
+    const PairCoefficients c = coefficients_for(s, 3.0, 41);
+    const double dt = 2e-11;
+    std::vector<System> systems;
+    for (const Path path : {Path::all_pairs, Path::list, Path::automatic}) {
+        for (const int threads : {1, 2}) {
+            ForceLoopOptions o = small_chunks(threads);
+            o.cutoff_path = path;
+            systems.emplace_back(s, c, dt, o);
+        }
+    }
+    for (System& system : systems) {
+        system.prepare();
+    }
+    std::uint64_t contacts_seen = 0;
+    for (int step = 0; step < 2000; ++step) {
+        for (System& system : systems) {
+            system.step();
+        }
+        if (step % 50 == 0) {
+            const ParticleState& ref = systems.front().particles();
+            for (std::size_t k = 1; k < systems.size(); ++k) {
+                const ParticleState& p = systems[k].particles();
+                ASSERT_TRUE(same_forces(p, ref)) << "system " << k << ", step " << step;
+                ASSERT_TRUE(testing::same_bits(p.x, ref.x) && testing::same_bits(p.vy, ref.vy) &&
+                            testing::same_bits(p.wz, ref.wz))
+                    << "system " << k << ", step " << step;
+                ASSERT_TRUE(same_contacts(systems[k].contacts(), systems.front().contacts()))
+                    << "system " << k << ", step " << step;
+            }
+            contacts_seen += systems.front().contacts().size();
+        }
+    }
+    EXPECT_GT(contacts_seen, 100u);
+    // The automatic rule took both paths in this scene.
+    ParticleState last = systems.back().particles();
+    ForceLoop loop(small_chunks(1));
+    ContactList next;
+    loop.compute(last, c, systems.back().contacts(), next, HistoryStart::newly_touching);
+    EXPECT_GT(loop.cutoff_rows().walked, 0u);
+    EXPECT_GT(loop.cutoff_rows().whole, 0u);
+}
+
 // The potential System::energy() reports with the cut-off is the shifted,
 // truncated one whose gradient is the cut force: a pair receding across the
 // cut-off conserves it, where the full potential would be off by U(h_c).

@@ -14,3 +14,8 @@ add_executable(dustgrow_bench_metrics metrics_benchmark.cpp)
 target_link_libraries(dustgrow_bench_metrics PRIVATE dustgrow_archive dustgrow_metrics
     benchmark::benchmark)
 target_include_directories(dustgrow_bench_metrics PRIVATE "${PROJECT_SOURCE_DIR}/tests/support")
+
+add_executable(dustgrow_bench_step step_benchmark.cpp)
+target_link_libraries(dustgrow_bench_step PRIVATE dustgrow_archive dustgrow_dem benchmark::benchmark)
+target_compile_definitions(dustgrow_bench_step PRIVATE
+    DUSTGROW_BENCH_STATES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/states")

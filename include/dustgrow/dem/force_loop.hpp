@@ -50,6 +50,19 @@ struct ForceLoopOptions {
     /// Below this many pairs one thread does all (fork/join would cost more
     /// than it saves). It changes who computes a chunk, never the result.
     std::size_t min_pairs_for_threads = 8192;
+    /// With the van der Waals cut-off, how each row of the pair triangle is
+    /// evaluated: walking its Verlet list (scalar, gathered loads) or as the
+    /// vectorised all-pairs row with the cut-off as a mask. Both give the same
+    /// bits (the masked pairs add +0), so the choice changes the cost only.
+    enum class CutoffPath { automatic, list, all_pairs };
+    CutoffPath cutoff_path = CutoffPath::automatic;
+    /// automatic: a row walks its list when the list holds fewer than this
+    /// fraction of the row's pairs, and rows shorter than `min_row_for_list`
+    /// are always evaluated whole. Calibrated once from
+    /// tools/bench-force-loop (the list walk costs about this many times a
+    /// vectorised pair); a function of N and the list only, never of timings.
+    double list_walk_fill = 0.5;
+    std::size_t min_row_for_list = 16;
 };
 
 /// The CPU force loop over all pairs (or, with a van der Waals cut-off, over
@@ -76,6 +89,21 @@ public:
     std::uint64_t neighbour_list_builds() const noexcept { return list_.builds; }
     /// Pairs in the current neighbour list (0 with the cut-off off).
     std::size_t neighbour_list_pairs() const noexcept { return list_.valid ? list_.j.size() : 0; }
+
+    /// Rows of the cut-off's far field evaluated by each path so far (for
+    /// tests and benchmarks).
+    struct CutoffRows {
+        std::uint64_t walked = 0; ///< by the Verlet-list walk
+        std::uint64_t whole = 0;  ///< as the all-pairs row with the cut-off as a mask
+    };
+    CutoffRows cutoff_rows() const noexcept {
+        CutoffRows rows;
+        for (const ChunkWork& work : chunks_) {
+            rows.walked += work.rows_walked;
+            rows.whole += work.rows_whole;
+        }
+        return rows;
+    }
 
     /// Number of chunks the current N was cut into (for tests and benchmarks).
     std::size_t chunk_count() const noexcept { return bounds_.empty() ? 0 : bounds_.size() - 1; }
@@ -106,9 +134,14 @@ private:
     /// pairs (h < h_min, contacts included) with their inputs and results.
     struct alignas(64) ChunkWork {
         AlignedVector reaction_x, reaction_y, reaction_z;
+        /// Near pairs (a < b) of this evaluation: the first near_count
+        /// entries (the arrays hold one entry per pair of the chunk).
         std::vector<std::uint32_t> near_a;
         std::vector<std::uint32_t> near_b;
-        AlignedVector near_previous; ///< previous distance of each near pair
+        std::size_t near_count = 0;
+        std::uint64_t rows_walked = 0; ///< cut-off rows by the list walk so far
+        std::uint64_t rows_whole = 0;  ///< cut-off rows as masked all-pairs rows so far
+        AlignedVector near_previous;   ///< previous distance of each near pair
         NearColumns near_out;
     };
     /// Per-thread row scratch.
@@ -138,6 +171,19 @@ private:
     static constexpr std::size_t reduction_block = 64;
 
     void plan(std::size_t n);
+    /// Whether a culled row with `listed` list entries of its `row` pairs walks the list.
+    bool walk_list(std::size_t listed, std::size_t row) const noexcept {
+        switch (options_.cutoff_path) {
+        case ForceLoopOptions::CutoffPath::list:
+            return true;
+        case ForceLoopOptions::CutoffPath::all_pairs:
+            return false;
+        case ForceLoopOptions::CutoffPath::automatic:
+            break;
+        }
+        return row >= options_.min_row_for_list &&
+               static_cast<double>(listed) < options_.list_walk_fill * static_cast<double>(row);
+    }
     void update_neighbour_list(const ParticleState& state, const PairCoefficients& coefficients,
                                HistoryStart start);
     void reduce_far_field(ParticleState& state, const PairCoefficients& coefficients,
