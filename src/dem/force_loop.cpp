@@ -55,19 +55,29 @@ inline FarPair far_pair(double dx, double dy, double dz, double ri, double rj, d
 /// sums start at +0 and never become −0), so
 /// the row gives the bits of far_field_list_row() over any list that holds
 /// every pair within the cut-off.
-template <bool Culled>
+/// How a far-field row applies the van der Waals cut-off.
+enum class Mask {
+    none,    ///< no cut-off (or the exact particle's row: nothing is culled)
+    uniform, ///< every radius the same: one cut-off distance for the row
+    general, ///< the cut-off distance of each pair from its radii
+};
+
+template <Mask M, bool ExactColumn>
 void far_field_row(std::size_t count, double xi, double yi, double zi, double ri, double r3i,
                    const double* __restrict xj, const double* __restrict yj,
                    const double* __restrict zj, const double* __restrict rj,
                    const double* __restrict r3j, double hamaker, double h_min, double cutoff,
-                   std::size_t first, bool row_exact, std::uint32_t exact, double* __restrict near,
-                   double* __restrict reaction_x, double* __restrict reaction_y,
-                   double* __restrict reaction_z, Vec3& row_sum) {
+                   double uniform_cutoff_squared, std::size_t first, std::uint32_t exact,
+                   double* __restrict near, double* __restrict reaction_x,
+                   double* __restrict reaction_y, double* __restrict reaction_z, Vec3& row_sum) {
     double sx[lanes] = {};
     double sy[lanes] = {};
     double sz[lanes] = {};
     const auto pair = [&](std::size_t k) {
-        if constexpr (Culled) {
+        if constexpr (M == Mask::none) {
+            return far_pair(xj[k] - xi, yj[k] - yi, zj[k] - zi, ri, rj[k], r3i, r3j[k], hamaker,
+                            h_min);
+        } else {
             const double dx = xj[k] - xi;
             const double dy = yj[k] - yi;
             const double dz = zj[k] - zi;
@@ -76,16 +86,20 @@ void far_field_row(std::size_t count, double xi, double yi, double zi, double ri
             const double limit = vdw_near_limit_squared(radius_sum, h_min);
             const double far = vdw_far_force_over_distance(distance_squared, radius_sum, ri - rj[k],
                                                            r3i * r3j[k], hamaker);
-            const bool culled = !row_exact && first + k != exact &&
-                                distance_squared > vdw_cutoff_distance_squared(ri, rj[k], cutoff);
+            // With one radius vdw_cutoff_distance_squared() has the same
+            // arguments, and so the same value, for every pair.
+            const double cutoff_squared = M == Mask::uniform
+                                              ? uniform_cutoff_squared
+                                              : vdw_cutoff_distance_squared(ri, rj[k], cutoff);
+            bool culled = distance_squared > cutoff_squared;
+            if constexpr (ExactColumn) {
+                culled = culled && first + k != exact;
+            }
             // far_pair() with the cut-off folded into its select: a culled
             // pair's force is dx·0 = ±0, which adds nothing to any sum.
             const double scale = distance_squared < limit || culled ? 0.0 : far;
             return FarPair{dx * scale, dy * scale, dz * scale, distance_squared - limit,
                            distance_squared};
-        } else {
-            return far_pair(xj[k] - xi, yj[k] - yi, zj[k] - zi, ri, rj[k], r3i, r3j[k], hamaker,
-                            h_min);
         }
     };
     std::size_t k = 0;
@@ -322,6 +336,11 @@ void ForceLoop::plan(std::size_t n) {
         }
         chunks_[c].near_a.resize(chunk_pairs);
         chunks_[c].near_b.resize(chunk_pairs);
+        chunks_[c].held_a.resize(chunk_pairs);
+        chunks_[c].held_b.resize(chunk_pairs);
+        chunks_[c].held_x.resize(chunk_pairs);
+        chunks_[c].held_y.resize(chunk_pairs);
+        chunks_[c].held_z.resize(chunk_pairs);
     }
     for (Scratch& s : scratch_) {
         s.near.resize(n);
@@ -386,6 +405,50 @@ void ForceLoop::update_neighbour_list(const ParticleState& state, const PairCoef
     ++list.builds;
 }
 
+void ForceLoop::sort_near_pair(const ParticleState& state, std::uint32_t i, std::uint32_t j,
+                               ChunkWork& work) const {
+    // Touching as near_pair_forces() decides it: d² < (r_i + r_j)². Written
+    // to both lists, kept by one (no branch on the pair's values).
+    const double dx = state.x[j] - state.x[i];
+    const double dy = state.y[j] - state.y[i];
+    const double dz = state.z[j] - state.z[i];
+    const double radius_sum = state.radius_cm[i] + state.radius_cm[j];
+    const std::size_t touching = dx * dx + dy * dy + dz * dz < radius_sum * radius_sum ? 1 : 0;
+    work.near_a[work.near_count] = i;
+    work.near_b[work.near_count] = j;
+    work.held_a[work.held_count] = i;
+    work.held_b[work.held_count] = j;
+    work.near_count += touching;
+    work.held_count += 1 - touching;
+}
+
+namespace {
+
+/// Calls visit(k) for every k < count with near[k] < 0, in ascending order:
+/// eight entries are tested at once and only the set bits are visited, so the
+/// many far pairs cost no branch each.
+template <class Visit>
+inline void for_each_near(const double* __restrict near, std::size_t count, Visit&& visit) {
+    std::size_t k = 0;
+    for (; k + 8 <= count; k += 8) {
+        unsigned mask = 0;
+        for (unsigned l = 0; l < 8; ++l) {
+            mask |= (near[k + l] < 0.0 ? 1u : 0u) << l;
+        }
+        while (mask != 0) {
+            visit(k + static_cast<std::size_t>(__builtin_ctz(mask)));
+            mask &= mask - 1;
+        }
+    }
+    for (; k < count; ++k) {
+        if (near[k] < 0.0) {
+            visit(k);
+        }
+    }
+}
+
+} // namespace
+
 void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
                                const PairCoefficients& c, const ContactList& previous,
                                HistoryStart start, Scratch& scratch) {
@@ -401,9 +464,8 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
     }
     // Near pairs are appended without a capacity check: the arrays are sized
     // in plan() for the chunk's every pair.
-    std::uint32_t* near_a = work.near_a.data();
-    std::uint32_t* near_b = work.near_b.data();
-    std::size_t found = 0;
+    work.near_count = 0;
+    work.held_count = 0;
 
     // Far field, row by row; near pairs are collected.
     const bool culled = with_vdw && c.vdw_cutoff_radii > 0.0;
@@ -427,25 +489,28 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
             work.reaction_x[i - begin] += row_sum.x;
             work.reaction_y[i - begin] += row_sum.y;
             work.reaction_z[i - begin] += row_sum.z;
-            const double* near = scratch.near.data();
-            for (std::size_t t = 0; t < listed; ++t) {
-                if (near[t] < 0.0) {
-                    near_a[found] = row_i;
-                    near_b[found] = list[t];
-                    ++found;
-                }
-            }
+            for_each_near(scratch.near.data(), listed,
+                          [&](std::size_t t) { sort_near_pair(state, row_i, list[t], work); });
             continue;
         }
         if (with_vdw) {
             work.rows_whole += culled ? 1 : 0;
             Vec3 row_sum;
-            const auto row_function = culled ? far_field_row<true> : far_field_row<false>;
+            // The exact particle's row culls nothing: the plain row. Another
+            // row tests the exact column only where it lies in the row.
+            const bool exact_column = c.exact_index != no_exact_index && c.exact_index > i;
+            const auto row_function = !culled || i == c.exact_index
+                                          ? far_field_row<Mask::none, false>
+                                      : uniform_cutoff_squared_ > 0.0
+                                          ? (exact_column ? far_field_row<Mask::uniform, true>
+                                                          : far_field_row<Mask::uniform, false>)
+                                          : (exact_column ? far_field_row<Mask::general, true>
+                                                          : far_field_row<Mask::general, false>);
             row_function(row, state.x[i], state.y[i], state.z[i], state.radius_cm[i],
                          radius_cubed_[i], state.x.data() + first, state.y.data() + first,
                          state.z.data() + first, state.radius_cm.data() + first,
                          radius_cubed_.data() + first, c.hamaker_erg, c.h_min_cm,
-                         c.vdw_cutoff_radii, first, i == c.exact_index, c.exact_index,
+                         c.vdw_cutoff_radii, uniform_cutoff_squared_, first, c.exact_index,
                          scratch.near.data(), work.reaction_x.data() + offset,
                          work.reaction_y.data() + offset, work.reaction_z.data() + offset, row_sum);
             work.reaction_x[i - begin] += row_sum.x;
@@ -457,18 +522,57 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
                         state.radius_cm.data() + first, scratch.near.data());
         }
         const double* near = scratch.near.data();
-        for (std::size_t k = 0; k < row; ++k) {
-            if (near[k] < 0.0) {
-                near_a[found] = row_i;
-                near_b[found] = static_cast<std::uint32_t>(first + k);
-                ++found;
+        if (!with_vdw) { // contact candidates only: d² < (r_i + r_j)², all touching
+            for (std::size_t k = 0; k < row; ++k) {
+                if (near[k] < 0.0) {
+                    work.near_a[work.near_count] = row_i;
+                    work.near_b[work.near_count] = static_cast<std::uint32_t>(first + k);
+                    ++work.near_count;
+                }
             }
+            continue;
+        }
+        for_each_near(near, row, [&](std::size_t k) {
+            sort_near_pair(state, row_i, static_cast<std::uint32_t>(first + k), work);
+        });
+    }
+
+    // Near pairs that do not touch feel only the held force F(h_min) along
+    // the centre line (near_pair_forces() with its contact terms, all zero
+    // there, left out): one constant where every radius is the same.
+    {
+        const std::size_t held = work.held_count;
+        const double* x = state.x.data();
+        const double* y = state.y.data();
+        const double* z = state.z.data();
+        const double* r = state.radius_cm.data();
+        const double* r3 = radius_cubed_.data();
+        const std::uint32_t* ia = work.held_a.data();
+        const std::uint32_t* ib = work.held_b.data();
+        double* hx = work.held_x.data();
+        double* hy = work.held_y.data();
+        double* hz = work.held_z.data();
+        const bool uniform = uniform_held_dyn_ > 0.0;
+        const double uniform_held = uniform_held_dyn_;
+        for (std::size_t t = 0; t < held; ++t) {
+            const std::uint32_t i = ia[t];
+            const std::uint32_t j = ib[t];
+            const double sx = x[j] - x[i];
+            const double sy = y[j] - y[i];
+            const double sz = z[j] - z[i];
+            const double inverse_distance = 1.0 / std::sqrt(sx * sx + sy * sy + sz * sz);
+            const double force = uniform ? uniform_held
+                                         : vdw_force_dyn(r[i] + r[j], r[i] - r[j], r3[i] * r3[j],
+                                                         c.h_min_cm, c.hamaker_erg, c.h_min_cm);
+            const double scale = force * inverse_distance;
+            hx[t] = sx * scale;
+            hy[t] = sy * scale;
+            hz[t] = sz * scale;
         }
     }
-    work.near_count = found;
 
-    // Near pairs: their loading history (from the previous contact list,
-    // sorted, so one forward merge), then all of them with the one-pair
+    // The touching pairs: their loading history (from the previous contact
+    // list, sorted, so one forward merge), then all of them with the one-pair
     // kernel in one vectorised loop.
     const std::size_t count = work.near_count;
     work.near_previous.resize(count);
@@ -535,10 +639,23 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
                          "(0, inf)");
     }
     plan(n);
+    bool uniform = n > 0;
     for (std::size_t i = 0; i < n; ++i) {
         const double ri = state.radius_cm[i];
         radius_cubed_[i] = ri * ri * ri;
+        uniform = uniform && ri == state.radius_cm[0];
     }
+    // One radius: the held van der Waals force F(h_min) of every pair (0: not uniform).
+    uniform_held_dyn_ =
+        uniform && c.hamaker_erg != 0.0
+            ? vdw_force_dyn(2.0 * state.radius_cm[0], state.radius_cm[0] - state.radius_cm[0],
+                            radius_cubed_[0] * radius_cubed_[0], c.h_min_cm, c.hamaker_erg,
+                            c.h_min_cm)
+            : 0.0;
+    uniform_cutoff_squared_ = uniform && c.vdw_cutoff_radii > 0.0
+                                  ? vdw_cutoff_distance_squared(
+                                        state.radius_cm[0], state.radius_cm[0], c.vdw_cutoff_radii)
+                                  : 0.0;
     if (c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0) {
         update_neighbour_list(state, c, start);
     }
@@ -574,17 +691,14 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
         reduce_far_field(state, c, 0, n);
     }
 
-    // Phase 3, in chunk order: the near pairs.
+    // Phase 3, in chunk order: the touching pairs of each chunk, then its
+    // held ones (so every monomer's sum has one fixed order).
     next.clear();
     for (std::size_t chunk = 0; chunk < chunks; ++chunk) {
         const ChunkWork& work = chunks_[chunk];
         const auto out = [&work](Column column) { return work.near_out[column].data(); };
         const std::size_t count = work.near_count;
         for (std::size_t t = 0; t < count; ++t) {
-            const bool touching = out(Column::contact)[t] != 0.0;
-            if (!touching && c.hamaker_erg == 0.0) {
-                continue; // nothing acts on this pair
-            }
             const std::uint32_t a = work.near_a[t];
             const std::uint32_t b = work.near_b[t];
             state.fx[a] += out(Column::force_x)[t];
@@ -593,16 +707,25 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
             state.fx[b] -= out(Column::force_x)[t];
             state.fy[b] -= out(Column::force_y)[t];
             state.fz[b] -= out(Column::force_z)[t];
-            if (touching) {
-                state.tx[a] += out(Column::torque_ax)[t];
-                state.ty[a] += out(Column::torque_ay)[t];
-                state.tz[a] += out(Column::torque_az)[t];
-                state.tx[b] += out(Column::torque_bx)[t];
-                state.ty[b] += out(Column::torque_by)[t];
-                state.tz[b] += out(Column::torque_bz)[t];
-                next.push_back({a, b, out(Column::distance)[t], out(Column::loading)[t] != 0.0,
-                                out(Column::elastic)[t]});
-            }
+            state.tx[a] += out(Column::torque_ax)[t];
+            state.ty[a] += out(Column::torque_ay)[t];
+            state.tz[a] += out(Column::torque_az)[t];
+            state.tx[b] += out(Column::torque_bx)[t];
+            state.ty[b] += out(Column::torque_by)[t];
+            state.tz[b] += out(Column::torque_bz)[t];
+            next.push_back({a, b, out(Column::distance)[t], out(Column::loading)[t] != 0.0,
+                            out(Column::elastic)[t]});
+        }
+        const std::size_t held = work.held_count;
+        for (std::size_t t = 0; t < held; ++t) {
+            const std::uint32_t a = work.held_a[t];
+            const std::uint32_t b = work.held_b[t];
+            state.fx[a] += work.held_x[t];
+            state.fy[a] += work.held_y[t];
+            state.fz[a] += work.held_z[t];
+            state.fx[b] -= work.held_x[t];
+            state.fy[b] -= work.held_y[t];
+            state.fz[b] -= work.held_z[t];
         }
     }
 }

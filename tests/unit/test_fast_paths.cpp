@@ -224,10 +224,11 @@ TEST(VdwCutoff, NeighbourListRebuildsNeverMissAContact) {
 // bits, step after step, for a shaken lognormal cluster whose pairs enter and
 // leave contact, the near band and the cut-off, with friction and an exact
 // (never culled) particle, on one thread and on two with small chunks.
-TEST(VdwCutoff, EveryRowPathGivesTheSameBits) {
+void every_row_path_gives_the_same_bits(bool lognormal) {
+    SCOPED_TRACE(lognormal ? "lognormal" : "constant");
     using Path = ForceLoopOptions::CutoffPath;
     RandomStream rng(3, 5, 8, 0);
-    ParticleState s = testing::random_cluster(60, 4, true, 1.0e-3, 20.0);
+    ParticleState s = testing::random_cluster(60, 4, lognormal, 1.0e-3, 20.0);
     // Spread it: a gas around a core, so rows range from nearly full lists
     // to nearly empty ones and the automatic rule takes both paths.
     for (std::size_t i = 30; i < s.size(); ++i) {
@@ -275,6 +276,12 @@ TEST(VdwCutoff, EveryRowPathGivesTheSameBits) {
     loop.compute(last, c, systems.back().contacts(), next, HistoryStart::newly_touching);
     EXPECT_GT(loop.cutoff_rows().walked, 0u);
     EXPECT_GT(loop.cutoff_rows().whole, 0u);
+}
+
+TEST(VdwCutoff, EveryRowPathGivesTheSameBits) {
+    for (const bool lognormal : {true, false}) { // the general and the uniform mask
+        every_row_path_gives_the_same_bits(lognormal);
+    }
 }
 
 // The potential System::energy() reports with the cut-off is the shifted,

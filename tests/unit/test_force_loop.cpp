@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The production force loop against the plain reference summation, thread
 // invariance of forces and trajectories, and conservation laws.
+#include "dustgrow/core/random.hpp"
 #include "dustgrow/dem/force_loop.hpp"
 #include "dustgrow/dem/system.hpp"
 #include "dustgrow/physics/stiffness.hpp"
@@ -82,6 +83,92 @@ TEST(ForceLoop, AgreesWithThePlainReferenceSummation) {
             std::is_sorted(previous.begin(), previous.end(), [](const auto& x, const auto& y) {
                 return x.a < y.a || (x.a == y.a && x.b < y.b);
             }));
+    }
+}
+
+// A shaken aggregate: every evaluation moves each monomer at random by up to
+// 8 % of r0 (and the outer ones outward and back), so pairs enter and leave
+// contact and the near band (0 ≤ gap < h_min, the held force only) every few
+// evaluations. The loop carries only its contact list from one evaluation to
+// the next; at every evaluation its forces, torques, contacts (pairs, loading
+// switch, distances) agree with the plain reference, which keeps a dense
+// history of every pair and evaluates each one with pair_forces().
+TEST(ForceLoop, PairsEnteringAndLeavingContactAgreeWithTheReferenceEveryStep) {
+    for (const bool lognormal : {false, true}) {
+        ParticleState s = testing::random_cluster(40, 9, lognormal, 2e-2, 30.0);
+        const PairCoefficients c = paper_coefficients(s, 30.0);
+        const double r0 = s.radius_cm[0];
+        RandomStream rng(5, 1, lognormal ? 1 : 0, 0);
+        ForceLoop loop(forced_parallel(1));
+        ContactList previous, next;
+        testing::ReferenceForceLoop reference;
+        std::vector<testing::ReferenceMonomer> m = testing::to_reference(s);
+        std::size_t contact_changes = 0;
+        std::size_t held_pairs_seen = 0;
+        for (int step = 0; step < 300; ++step) {
+            for (std::size_t i = 0; i < s.size(); ++i) {
+                const double breathe = i >= 30 ? 0.02 * std::sin(0.2 * step) : 0.0;
+                const Vec3 p = s.position(i) * (1.0 + breathe) +
+                               testing::random_direction(rng) * (0.08 * r0 * rng.uniform01());
+                s.x[i] = p.x;
+                s.y[i] = p.y;
+                s.z[i] = p.z;
+                m[i].position_cm = p;
+            }
+            loop.compute(s, c, previous, next, HistoryStart::newly_touching);
+            reference.compute(m, c);
+            for (std::size_t i = 0; i < s.size(); ++i) {
+                ASSERT_LE(norm(s.force(i) - m[i].force_dyn), 1e-13 * m[i].force_magnitude_sum)
+                    << "step " << step << " monomer " << i;
+                ASSERT_LE(norm(s.torque(i) - m[i].torque_dyn_cm), 1e-13 * m[i].torque_magnitude_sum)
+                    << "step " << step << " monomer " << i;
+            }
+            // The contacts are exactly the overlapping pairs, with the
+            // reference's switch and distances.
+            std::size_t k = 0;
+            for (std::uint32_t i = 0; i < s.size(); ++i) {
+                for (std::uint32_t j = i + 1; j < s.size(); ++j) {
+                    const Vec3 separation = m[j].position_cm - m[i].position_cm;
+                    const double d2 = norm_squared(separation);
+                    const double sum = m[i].radius_cm + m[j].radius_cm;
+                    if (d2 >= sum * sum) {
+                        held_pairs_seen += d2 < (sum + c.h_min_cm) * (sum + c.h_min_cm);
+                        continue;
+                    }
+                    ASSERT_LT(k, next.size()) << "step " << step;
+                    const Contact& contact = next[k++];
+                    ASSERT_EQ(contact.a, i);
+                    ASSERT_EQ(contact.b, j);
+                    const PairForces f = pair_forces({m[i].position_cm, m[i].velocity_cm_s,
+                                                      m[i].spin_rad_s, m[i].radius_cm, m[i].mass_g},
+                                                     {m[j].position_cm, m[j].velocity_cm_s,
+                                                      m[j].spin_rad_s, m[j].radius_cm, m[j].mass_g},
+                                                     std::numeric_limits<double>::infinity(), c);
+                    EXPECT_EQ(contact.distance_cm, f.distance_cm);
+                }
+            }
+            ASSERT_EQ(k, next.size()) << "step " << step;
+            // Pairs that touched now but not before, or before but not now.
+            std::size_t common = 0;
+            for (std::size_t a = 0, b = 0; a < previous.size() && b < next.size();) {
+                if (previous[a].a == next[b].a && previous[a].b == next[b].b) {
+                    ++common;
+                    ++a;
+                    ++b;
+                } else if (previous[a].a < next[b].a ||
+                           (previous[a].a == next[b].a && previous[a].b < next[b].b)) {
+                    ++a;
+                } else {
+                    ++b;
+                }
+            }
+            if (step > 0) {
+                contact_changes += previous.size() + next.size() - 2 * common;
+            }
+            std::swap(previous, next);
+        }
+        EXPECT_GT(contact_changes, 300u) << (lognormal ? "lognormal" : "constant");
+        EXPECT_GT(held_pairs_seen, 300u) << (lognormal ? "lognormal" : "constant");
     }
 }
 

@@ -58,10 +58,11 @@ struct ForceLoopOptions {
     CutoffPath cutoff_path = CutoffPath::automatic;
     /// automatic: a row walks its list when the list holds fewer than this
     /// fraction of the row's pairs, and rows shorter than `min_row_for_list`
-    /// are always evaluated whole. Calibrated once from
-    /// tools/bench-force-loop (the list walk costs about this many times a
-    /// vectorised pair); a function of N and the list only, never of timings.
-    double list_walk_fill = 0.5;
+    /// are always evaluated whole. Calibrated once with tools/bench-step on
+    /// the committed growth states (a list entry costs about 1/0.3 times a
+    /// masked pair of a whole row); a function of the row and its list only,
+    /// never of timings.
+    double list_walk_fill = 0.3;
     std::size_t min_row_for_list = 16;
 };
 
@@ -134,11 +135,17 @@ private:
     /// pairs (h < h_min, contacts included) with their inputs and results.
     struct alignas(64) ChunkWork {
         AlignedVector reaction_x, reaction_y, reaction_z;
-        /// Near pairs (a < b) of this evaluation: the first near_count
+        /// Touching pairs (a < b) of this evaluation: the first near_count
         /// entries (the arrays hold one entry per pair of the chunk).
         std::vector<std::uint32_t> near_a;
         std::vector<std::uint32_t> near_b;
         std::size_t near_count = 0;
+        /// Near pairs that do not touch (h_min > gap ≥ 0: the held force
+        /// F(h_min) only), the first held_count entries, and that force on a.
+        std::vector<std::uint32_t> held_a;
+        std::vector<std::uint32_t> held_b;
+        std::size_t held_count = 0;
+        AlignedVector held_x, held_y, held_z;
         std::uint64_t rows_walked = 0; ///< cut-off rows by the list walk so far
         std::uint64_t rows_whole = 0;  ///< cut-off rows as masked all-pairs rows so far
         AlignedVector near_previous;   ///< previous distance of each near pair
@@ -191,6 +198,9 @@ private:
     void add_chunk_sums(double* out, AlignedVector ChunkWork::*component,
                         const PairCoefficients& coefficients, std::size_t first,
                         std::size_t last) const;
+    /// Appends near pair (i, j) to the chunk's touching or held pairs.
+    void sort_near_pair(const ParticleState& state, std::uint32_t i, std::uint32_t j,
+                        ChunkWork& work) const;
     void evaluate_chunk(std::size_t chunk, const ParticleState& state,
                         const PairCoefficients& coefficients, const ContactList& previous,
                         HistoryStart start, Scratch& scratch);
@@ -201,6 +211,9 @@ private:
     std::vector<ChunkWork> chunks_;
     std::vector<Scratch> scratch_; ///< per thread
     AlignedVector radius_cubed_;
+    double uniform_held_dyn_ = 0.0; ///< F(h_min) when every radius is the same, else 0
+    /// The cut-off distance² of every pair when every radius is the same, else 0.
+    double uniform_cutoff_squared_ = 0.0;
     NeighbourList list_;
 };
 

@@ -351,7 +351,9 @@ near_pair_forces(const MonomerKinematics& a, const MonomerKinematics& b, const V
     const double inverse_distance = 1.0 / distance;
     const double radius_sum = a.radius_cm + b.radius_cm;
     const double gap = distance - radius_sum;
-    const bool touching = gap < 0.0;
+    // Decided from d² (as the force loop sorts its near pairs, before any
+    // square root); then δ = r_a + r_b − d ≥ 0.
+    const bool touching = distance_squared < radius_sum * radius_sum;
     out.distance_cm = distance;
     out.in_contact = touching;
     const ContactForces contact =
