@@ -46,15 +46,6 @@ inline FarPair far_pair(double dx, double dy, double dz, double ri, double rj, d
     return {dx * scale, dy * scale, dz * scale, distance_squared - limit, distance_squared};
 }
 
-/// Row i of the pair triangle, far field: for each j > i (k = j − i − 1) the
-/// van der Waals force on i of pairs beyond the near limit, summed into
-/// row_sum and subtracted from reaction_* (the force on j); near[k] < 0 marks
-/// the near pairs, which the caller evaluates with near_pair_forces().
-/// Culled: the van der Waals cut-off as a mask (a pair beyond it, neither of
-/// its monomers the exact one, adds ±0, which leaves every sum as it is: the
-/// sums start at +0 and never become −0), so
-/// the row gives the bits of far_field_list_row() over any list that holds
-/// every pair within the cut-off.
 /// How a far-field row applies the van der Waals cut-off.
 enum class Mask {
     none,    ///< no cut-off (or the exact particle's row: nothing is culled)
@@ -62,6 +53,16 @@ enum class Mask {
     general, ///< the cut-off distance of each pair from its radii
 };
 
+/// Row i of the pair triangle, far field: for each j > i (k = j − i − 1) the
+/// van der Waals force on i of pairs beyond the near limit, summed into
+/// row_sum and subtracted from reaction_* (the force on j); near[k] < 0 marks
+/// the near pairs, which the caller sorts into touching ones (for
+/// near_pair_forces()) and held ones (F(h_min) only).
+/// Masked (M ≠ none): the van der Waals cut-off as a mask (a pair beyond it,
+/// neither of its monomers the exact one, adds ±0, which leaves every sum as
+/// it is: the sums start at +0 and never become −0), so the row gives the bits
+/// of far_field_list_row() over any list that holds every pair within the
+/// cut-off.
 template <Mask M, bool ExactColumn>
 void far_field_row(std::size_t count, double xi, double yi, double zi, double ri, double r3i,
                    const double* __restrict xj, const double* __restrict yj,
