@@ -213,7 +213,6 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
     double* oby = out[Column::torque_by].data();
     double* obz = out[Column::torque_bz].data();
     double* odist = out[Column::distance].data();
-    double* ocontact = out[Column::contact].data();
     double* oloading = out[Column::loading].data();
     double* oelastic = out[Column::elastic].data();
     // The output columns are distinct arrays, none of them state.
@@ -236,7 +235,6 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
         oby[k] = f.torque_on_b_dyn_cm.y;
         obz[k] = f.torque_on_b_dyn_cm.z;
         odist[k] = f.distance_cm;
-        ocontact[k] = f.in_contact ? 1.0 : 0.0;
         oloading[k] = f.loading ? 1.0 : 0.0;
         oelastic[k] = f.elastic_dyn;
     }
@@ -335,8 +333,8 @@ void ForceLoop::plan(std::size_t n) {
         for (std::size_t i = bounds_[c]; i < bounds_[c + 1]; ++i) {
             chunk_pairs += n - 1 - i;
         }
-        chunks_[c].near_a.resize(chunk_pairs);
-        chunks_[c].near_b.resize(chunk_pairs);
+        chunks_[c].touching_a.resize(chunk_pairs);
+        chunks_[c].touching_b.resize(chunk_pairs);
         chunks_[c].held_a.resize(chunk_pairs);
         chunks_[c].held_b.resize(chunk_pairs);
         chunks_[c].held_x.resize(chunk_pairs);
@@ -415,11 +413,11 @@ void ForceLoop::sort_near_pair(const ParticleState& state, std::uint32_t i, std:
     const double dz = state.z[j] - state.z[i];
     const double radius_sum = state.radius_cm[i] + state.radius_cm[j];
     const std::size_t touching = dx * dx + dy * dy + dz * dz < radius_sum * radius_sum ? 1 : 0;
-    work.near_a[work.near_count] = i;
-    work.near_b[work.near_count] = j;
+    work.touching_a[work.touching_count] = i;
+    work.touching_b[work.touching_count] = j;
     work.held_a[work.held_count] = i;
     work.held_b[work.held_count] = j;
-    work.near_count += touching;
+    work.touching_count += touching;
     work.held_count += 1 - touching;
 }
 
@@ -465,7 +463,7 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
     }
     // Near pairs are appended without a capacity check: the arrays are sized
     // in plan() for the chunk's every pair.
-    work.near_count = 0;
+    work.touching_count = 0;
     work.held_count = 0;
 
     // Far field, row by row; near pairs are collected.
@@ -526,9 +524,9 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
         if (!with_vdw) { // contact candidates only: d² < (r_i + r_j)², all touching
             for (std::size_t k = 0; k < row; ++k) {
                 if (near[k] < 0.0) {
-                    work.near_a[work.near_count] = row_i;
-                    work.near_b[work.near_count] = static_cast<std::uint32_t>(first + k);
-                    ++work.near_count;
+                    work.touching_a[work.touching_count] = row_i;
+                    work.touching_b[work.touching_count] = static_cast<std::uint32_t>(first + k);
+                    ++work.touching_count;
                 }
             }
             continue;
@@ -553,38 +551,45 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
         double* hx = work.held_x.data();
         double* hy = work.held_y.data();
         double* hz = work.held_z.data();
-        const bool uniform = uniform_held_dyn_ > 0.0;
-        const double uniform_held = uniform_held_dyn_;
-        for (std::size_t t = 0; t < held; ++t) {
-            const std::uint32_t i = ia[t];
-            const std::uint32_t j = ib[t];
-            const double sx = x[j] - x[i];
-            const double sy = y[j] - y[i];
-            const double sz = z[j] - z[i];
-            const double inverse_distance = 1.0 / std::sqrt(sx * sx + sy * sy + sz * sz);
-            const double force = uniform ? uniform_held
-                                         : vdw_force_dyn(r[i] + r[j], r[i] - r[j], r3[i] * r3[j],
-                                                         c.h_min_cm, c.hamaker_erg, c.h_min_cm);
-            const double scale = force * inverse_distance;
-            hx[t] = sx * scale;
-            hy[t] = sy * scale;
-            hz[t] = sz * scale;
+        const auto held_forces = [&](auto held_force) {
+            for (std::size_t t = 0; t < held; ++t) {
+                const std::uint32_t i = ia[t];
+                const std::uint32_t j = ib[t];
+                const double sx = x[j] - x[i];
+                const double sy = y[j] - y[i];
+                const double sz = z[j] - z[i];
+                const double inverse_distance = 1.0 / std::sqrt(sx * sx + sy * sy + sz * sz);
+                const double scale = held_force(i, j) * inverse_distance;
+                hx[t] = sx * scale;
+                hy[t] = sy * scale;
+                hz[t] = sz * scale;
+            }
+        };
+        // Two loops, so that the one-radius loop has no division for F(h_min).
+        if (uniform_held_dyn_ > 0.0) {
+            const double uniform_held = uniform_held_dyn_;
+            held_forces([uniform_held](std::uint32_t, std::uint32_t) { return uniform_held; });
+        } else {
+            held_forces([&](std::uint32_t i, std::uint32_t j) {
+                return vdw_force_dyn(r[i] + r[j], r[i] - r[j], r3[i] * r3[j], c.h_min_cm,
+                                     c.hamaker_erg, c.h_min_cm);
+            });
         }
     }
 
     // The touching pairs: their loading history (from the previous contact
     // list, sorted, so one forward merge), then all of them with the one-pair
     // kernel in one vectorised loop.
-    const std::size_t count = work.near_count;
-    work.near_previous.resize(count);
-    for (AlignedVector& column : work.near_out) {
+    const std::size_t count = work.touching_count;
+    work.touching_previous.resize(count);
+    for (AlignedVector& column : work.touching_out) {
         column.resize(count);
     }
     auto cursor = std::lower_bound(previous.begin(), previous.end(), begin,
                                    [](const Contact& x, std::size_t a) { return x.a < a; });
     for (std::size_t t = 0; t < count; ++t) {
-        const std::uint32_t a = work.near_a[t];
-        const std::uint32_t b = work.near_b[t];
+        const std::uint32_t a = work.touching_a[t];
+        const std::uint32_t b = work.touching_b[t];
         while (cursor != previous.end() && before(*cursor, a, b)) {
             ++cursor;
         }
@@ -595,10 +600,10 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
         } else if (cursor != previous.end() && cursor->a == a && cursor->b == b) {
             previous_distance = cursor->distance_cm;
         }
-        work.near_previous[t] = previous_distance;
+        work.touching_previous[t] = previous_distance;
     }
-    evaluate_near_pairs(count, work.near_a.data(), work.near_b.data(), work.near_previous.data(),
-                        state, work.near_out, c);
+    evaluate_near_pairs(count, work.touching_a.data(), work.touching_b.data(),
+                        work.touching_previous.data(), state, work.touching_out, c);
 }
 
 void ForceLoop::reduce_far_field(ParticleState& state, const PairCoefficients& c, std::size_t first,
@@ -697,11 +702,11 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
     next.clear();
     for (std::size_t chunk = 0; chunk < chunks; ++chunk) {
         const ChunkWork& work = chunks_[chunk];
-        const auto out = [&work](Column column) { return work.near_out[column].data(); };
-        const std::size_t count = work.near_count;
+        const auto out = [&work](Column column) { return work.touching_out[column].data(); };
+        const std::size_t count = work.touching_count;
         for (std::size_t t = 0; t < count; ++t) {
-            const std::uint32_t a = work.near_a[t];
-            const std::uint32_t b = work.near_b[t];
+            const std::uint32_t a = work.touching_a[t];
+            const std::uint32_t b = work.touching_b[t];
             state.fx[a] += out(Column::force_x)[t];
             state.fy[a] += out(Column::force_y)[t];
             state.fz[a] += out(Column::force_z)[t];

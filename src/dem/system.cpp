@@ -109,7 +109,9 @@ EnergyBreakdown System::energy() const {
                 const double ri = p.radius_cm[i];
                 const double rj = p.radius_cm[j];
                 const double gap = norm(p.position(j) - p.position(i)) - (ri + rj);
-                double u = vdw_potential_erg(ri, rj, gap, pc.hamaker_erg, pc.h_min_cm);
+                const VdwPotential potential =
+                    vdw_potential(ri, rj, gap, pc.hamaker_erg, pc.h_min_cm);
+                double u = potential.energy_erg;
                 if (pc.vdw_cutoff_radii > 0.0 && i != pc.exact_index && j != pc.exact_index) {
                     // The potential of the cut-off force: shifted to 0 at the
                     // cut-off gap, 0 beyond, so that E_low stays a bound.
@@ -119,8 +121,7 @@ EnergyBreakdown System::energy() const {
                                   : u - vdw_potential_erg(ri, rj, cut, pc.hamaker_erg, pc.h_min_cm);
                 }
                 e.vdw_erg += u;
-                e.vdw_magnitude_erg +=
-                    vdw_potential_magnitude_erg(ri, rj, gap, pc.hamaker_erg, pc.h_min_cm);
+                e.vdw_magnitude_erg += potential.magnitude_erg;
             }
         }
     }

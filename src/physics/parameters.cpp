@@ -25,6 +25,35 @@ void require_non_negative(std::string_view name, double value) {
     }
 }
 
+namespace {
+
+/// The two model switches (Hysteresis, Friction) share their spelling.
+template <class Switch>
+std::string_view switch_name(Switch value) {
+    return value == Switch::literal ? "literal" : "clamped";
+}
+
+template <class Switch>
+Switch parse_switch(std::string_view name, std::string_view text) {
+    if (text == "clamped") {
+        return Switch::clamped;
+    }
+    if (text == "literal") {
+        return Switch::literal;
+    }
+    throw InputError(std::string(name), std::string(text), "clamped, literal");
+}
+
+template <class Switch>
+void require_switch(std::string_view name, Switch value) {
+    if (value != Switch::clamped && value != Switch::literal) {
+        throw InputError(std::string(name), std::to_string(static_cast<int>(value)),
+                         "clamped, literal");
+    }
+}
+
+} // namespace
+
 void validate(const PhysicsParameters& p) {
     require_positive("density_g_cm3", p.density_g_cm3);
     require_positive("radius_cm", p.radius_cm);
@@ -55,14 +84,8 @@ void validate(const PhysicsParameters& p) {
         throw InputError("approach_tolerance", format_exact(p.approach_tolerance),
                          "[0, 1) (0 = off)");
     }
-    if (p.hysteresis != Hysteresis::clamped && p.hysteresis != Hysteresis::literal) {
-        throw InputError("hysteresis", std::to_string(static_cast<int>(p.hysteresis)),
-                         "clamped, literal");
-    }
-    if (p.friction != Friction::clamped && p.friction != Friction::literal) {
-        throw InputError("friction", std::to_string(static_cast<int>(p.friction)),
-                         "clamped, literal");
-    }
+    require_switch("hysteresis", p.hysteresis);
+    require_switch("friction", p.friction);
     if (p.model_revision < 1 || p.model_revision > current_model_revision) {
         throw InputError("model_revision", std::to_string(p.model_revision),
                          "[1, " + std::to_string(current_model_revision) + "]");
@@ -79,31 +102,19 @@ void require_current_model(const PhysicsParameters& p) {
 }
 
 std::string_view to_string(Hysteresis hysteresis) {
-    return hysteresis == Hysteresis::literal ? "literal" : "clamped";
+    return switch_name(hysteresis);
 }
 
 Hysteresis parse_hysteresis(std::string_view text) {
-    if (text == "clamped") {
-        return Hysteresis::clamped;
-    }
-    if (text == "literal") {
-        return Hysteresis::literal;
-    }
-    throw InputError("hysteresis", std::string(text), "clamped, literal");
+    return parse_switch<Hysteresis>("hysteresis", text);
 }
 
 std::string_view to_string(Friction friction) {
-    return friction == Friction::literal ? "literal" : "clamped";
+    return switch_name(friction);
 }
 
 Friction parse_friction(std::string_view text) {
-    if (text == "clamped") {
-        return Friction::clamped;
-    }
-    if (text == "literal") {
-        return Friction::literal;
-    }
-    throw InputError("friction", std::string(text), "clamped, literal");
+    return parse_switch<Friction>("friction", text);
 }
 
 std::string_view describe_model_revision(std::uint32_t revision) {

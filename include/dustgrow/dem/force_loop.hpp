@@ -110,7 +110,8 @@ public:
     std::size_t chunk_count() const noexcept { return bounds_.empty() ? 0 : bounds_.size() - 1; }
 
     /// Result columns of a near-pair batch (structure of arrays): force on a,
-    /// torques on a and b, distance, contact and loading flags, |F_el|.
+    /// torques on a and b, distance, loading flag, |F_el| (every pair of a
+    /// batch touches).
     enum NearOutput : std::size_t {
         force_x,
         force_y,
@@ -122,7 +123,6 @@ public:
         torque_by,
         torque_bz,
         distance,
-        contact,
         loading,
         elastic,
         near_outputs
@@ -135,21 +135,21 @@ private:
     /// pairs (h < h_min, contacts included) with their inputs and results.
     struct alignas(64) ChunkWork {
         AlignedVector reaction_x, reaction_y, reaction_z;
-        /// Touching pairs (a < b) of this evaluation: the first near_count
+        /// Touching pairs (a < b) of this evaluation: the first touching_count
         /// entries (the arrays hold one entry per pair of the chunk).
-        std::vector<std::uint32_t> near_a;
-        std::vector<std::uint32_t> near_b;
-        std::size_t near_count = 0;
+        std::vector<std::uint32_t> touching_a;
+        std::vector<std::uint32_t> touching_b;
+        std::size_t touching_count = 0;
         /// Near pairs that do not touch (h_min > gap ≥ 0: the held force
         /// F(h_min) only), the first held_count entries, and that force on a.
         std::vector<std::uint32_t> held_a;
         std::vector<std::uint32_t> held_b;
         std::size_t held_count = 0;
         AlignedVector held_x, held_y, held_z;
-        std::uint64_t rows_walked = 0; ///< cut-off rows by the list walk so far
-        std::uint64_t rows_whole = 0;  ///< cut-off rows as masked all-pairs rows so far
-        AlignedVector near_previous;   ///< previous distance of each near pair
-        NearColumns near_out;
+        std::uint64_t rows_walked = 0;   ///< cut-off rows by the list walk so far
+        std::uint64_t rows_whole = 0;    ///< cut-off rows as masked all-pairs rows so far
+        AlignedVector touching_previous; ///< previous distance of each touching pair
+        NearColumns touching_out;
     };
     /// Per-thread row scratch.
     struct Scratch {

@@ -15,7 +15,7 @@ struct EnergyBreakdown {
     double rotational_erg = 0.0;    ///< Σ ½ I ω²
     double vdw_erg = 0.0;           ///< Σ over pairs of U(h) (§3.1)
     /// Σ over pairs of the magnitudes of the parts each U(h) adds up
-    /// (vdw_potential_magnitude_erg()): the scale of the rounding of vdw_erg.
+    /// (VdwPotential::magnitude_erg): the scale of the rounding of vdw_erg.
     double vdw_magnitude_erg = 0.0;
     double spring_erg = 0.0; ///< Σ over contacts of |F_el| δ/2 (k δ²/4, k = 2|F_el|/δ)
     /// Σ over contacts of k_out δ²/4: the least the springs can hold along any

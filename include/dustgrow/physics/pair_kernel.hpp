@@ -162,32 +162,36 @@ DUSTGROW_HD inline VdwBracket vdw_bracket(double radius_a_cm, double radius_b_cm
 
 /// Van der Waals potential energy consistent with vdw_force_dyn (§3.1):
 ///   U(h) = −(A/6)[2 r_a r_b/D₁ + 2 r_a r_b/D₂ + ln(D₁/D₂)] for h ≥ h_min,
-///   U(h) = U(h_min) − F(h_min)(h_min − h) below (the bracket: vdw_bracket()).
-DUSTGROW_HD inline double vdw_potential_erg(double radius_a_cm, double radius_b_cm, double gap_cm,
-                                            double hamaker_erg, double h_min_cm) {
+///   U(h) = U(h_min) − F(h_min)(h_min − h) below (the bracket: vdw_bracket()),
+/// and the sum of the magnitudes of the parts it adds up (the bracket's terms
+/// and, below h_min, the held force's linear term): the scale of its rounding,
+/// which the energy rule's floor (physics.md §6.3) counts.
+struct VdwPotential {
+    double energy_erg = 0.0;
+    double magnitude_erg = 0.0;
+};
+
+DUSTGROW_HD inline VdwPotential vdw_potential(double radius_a_cm, double radius_b_cm, double gap_cm,
+                                              double hamaker_erg, double h_min_cm) {
     const double clamped_gap = gap_cm > h_min_cm ? gap_cm : h_min_cm;
-    double energy = -(hamaker_erg / 6.0) * vdw_bracket(radius_a_cm, radius_b_cm, clamped_gap).value;
+    const VdwBracket bracket = vdw_bracket(radius_a_cm, radius_b_cm, clamped_gap);
+    VdwPotential out;
+    out.energy_erg = -(hamaker_erg / 6.0) * bracket.value;
+    out.magnitude_erg = (hamaker_erg / 6.0) * bracket.magnitude;
     if (gap_cm < h_min_cm) {
-        energy -= vdw_force_dyn(radius_a_cm, radius_b_cm, h_min_cm, hamaker_erg, h_min_cm) *
-                  (h_min_cm - gap_cm);
+        const double linear =
+            vdw_force_dyn(radius_a_cm, radius_b_cm, h_min_cm, hamaker_erg, h_min_cm) *
+            (h_min_cm - gap_cm);
+        out.energy_erg -= linear;
+        out.magnitude_erg += linear;
     }
-    return energy;
+    return out;
 }
 
-/// The sum of the magnitudes of the parts vdw_potential_erg() adds up (the
-/// bracket's terms and, below h_min, the held force's linear term): the scale
-/// of its rounding, which the energy rule's floor (physics.md §6.3) counts.
-DUSTGROW_HD inline double vdw_potential_magnitude_erg(double radius_a_cm, double radius_b_cm,
-                                                      double gap_cm, double hamaker_erg,
-                                                      double h_min_cm) {
-    const double clamped_gap = gap_cm > h_min_cm ? gap_cm : h_min_cm;
-    double magnitude =
-        (hamaker_erg / 6.0) * vdw_bracket(radius_a_cm, radius_b_cm, clamped_gap).magnitude;
-    if (gap_cm < h_min_cm) {
-        magnitude += vdw_force_dyn(radius_a_cm, radius_b_cm, h_min_cm, hamaker_erg, h_min_cm) *
-                     (h_min_cm - gap_cm);
-    }
-    return magnitude;
+/// The energy of vdw_potential() alone.
+DUSTGROW_HD inline double vdw_potential_erg(double radius_a_cm, double radius_b_cm, double gap_cm,
+                                            double hamaker_erg, double h_min_cm) {
+    return vdw_potential(radius_a_cm, radius_b_cm, gap_cm, hamaker_erg, h_min_cm).energy_erg;
 }
 
 /// Energy stored in the half-overlap spring (§3.2): k δ²/4.
