@@ -63,7 +63,8 @@ endif()
 add_library(dustgrow_archive STATIC
     archive/hdf5_support.cpp
     archive/aggregate_file.cpp
-    archive/campaign_archive.cpp)
+    archive/campaign_archive.cpp
+    archive/aggregate_source.cpp)
 target_link_libraries(dustgrow_archive PUBLIC dustgrow_growth dustgrow_campaign_model
     PRIVATE HDF5::HDF5)
 
@@ -117,9 +118,17 @@ add_executable(dustgrow
     app/collide_command.cpp
     app/grow_command.cpp
     app/measure_command.cpp
+    app/export_command.cpp
+    app/report_command.cpp
     app/campaign_command.cpp
     app/slurm_support.cpp
     "${PROJECT_BINARY_DIR}/generated/sbatch_template.cpp")
 target_include_directories(dustgrow PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/app")
+# `campaign report` finds its Python program in the source tree when not installed.
+set_source_files_properties(app/report_command.cpp PROPERTIES COMPILE_DEFINITIONS
+    "DUSTGROW_REPORT_SOURCE_SCRIPT=\"${PROJECT_SOURCE_DIR}/share/dustgrow/campaign_report.py\"")
+install(TARGETS dustgrow RUNTIME DESTINATION bin)
+install(PROGRAMS "${PROJECT_SOURCE_DIR}/share/dustgrow/campaign_report.py"
+    DESTINATION share/dustgrow)
 target_link_libraries(dustgrow PRIVATE dustgrow_campaign dustgrow_archive dustgrow_metrics CLI11::CLI11
     spdlog::spdlog)

@@ -31,7 +31,9 @@ target_link_libraries(unit_growth PRIVATE HDF5::HDF5) # to write foreign and cor
 dustgrow_add_test(unit_metrics unit unit/test_metrics.cpp)
 dustgrow_add_test(unit_settling unit unit/test_settling.cpp unit/test_failure_watch.cpp)
 dustgrow_add_test(unit_fast_paths unit unit/test_fast_paths.cpp)
-dustgrow_add_test(unit_cli unit unit/test_cli.cpp unit/test_grow_cli.cpp unit/test_measure_cli.cpp)
+dustgrow_add_test(unit_cli unit unit/test_cli.cpp unit/test_grow_cli.cpp unit/test_measure_cli.cpp
+    unit/test_export_cli.cpp)
+target_compile_definitions(unit_cli PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 dustgrow_add_test(unit_manifest unit unit/test_manifest.cpp)
 target_link_libraries(unit_manifest PRIVATE dustgrow_campaign_model)
 target_compile_definitions(unit_manifest PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
@@ -48,6 +50,28 @@ target_compile_definitions(integration_growth PRIVATE "DUSTGROW_SOURCE_DIR=\"${P
 if(DUSTGROW_HAVE_OPENMP)
     target_compile_definitions(integration_growth PRIVATE DUSTGROW_TEST_THREADS=2)
 endif()
+
+# `campaign report`, `export` and `measure` on archives made here (label
+# integration; runs Python with matplotlib, meshio and ASE: tools/install-deps).
+# The archive they read is grown once per run, by the fixture test below.
+set(DUSTGROW_REPORT_FIXTURE "${CMAKE_CURRENT_BINARY_DIR}/report-fixture")
+add_executable(integration_report integration/test_report.cpp)
+target_link_libraries(integration_report PRIVATE dustgrow_campaign dustgrow_archive GTest::gtest
+    GTest::gtest_main)
+target_include_directories(integration_report PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/support")
+target_compile_definitions(integration_report PRIVATE
+    "DUSTGROW_EXECUTABLE=\"$<TARGET_FILE:dustgrow>\""
+    "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\""
+    "DUSTGROW_REPORT_ARCHIVE=\"${DUSTGROW_REPORT_FIXTURE}/tiny.h5\""
+    "DUSTGROW_SHARED_DIR=\"${PROJECT_SOURCE_DIR}/../shared\"")
+add_dependencies(integration_report dustgrow)
+add_test(NAME CampaignReport.MakeArchive
+    COMMAND sh -c "rm -rf '${DUSTGROW_REPORT_FIXTURE}' && mkdir -p '${DUSTGROW_REPORT_FIXTURE}' && timeout -k 10 600 '$<TARGET_FILE:dustgrow>' campaign run '${PROJECT_SOURCE_DIR}/tests/data/report-tiny.toml' --archive '${DUSTGROW_REPORT_FIXTURE}/tiny.h5' > '${DUSTGROW_REPORT_FIXTURE}/run.log' 2>&1 || { cat '${DUSTGROW_REPORT_FIXTURE}/run.log'; exit 1; }")
+set_tests_properties(CampaignReport.MakeArchive PROPERTIES LABELS integration
+    FIXTURES_SETUP report_archive)
+gtest_discover_tests(integration_report
+    DISCOVERY_MODE PRE_TEST
+    PROPERTIES LABELS integration FIXTURES_REQUIRED report_archive)
 
 # The campaign runner end to end, under mpirun (label mpi).
 if(DUSTGROW_HAVE_MPI)

@@ -787,7 +787,9 @@ CommandAction add_campaign_command(CLI::App& app) {
         ->expected(0, 1)
         ->default_str("5");
 
-    return [options, cmd, validate, run, submit, summary, diff, status]() -> int {
+    const CommandAction report = add_campaign_report(*cmd);
+
+    return [options, cmd, validate, run, submit, summary, diff, status, report]() -> int {
         if (!cmd->parsed()) {
             return -1;
         }
@@ -817,6 +819,9 @@ CommandAction add_campaign_command(CLI::App& app) {
             }
             std::signal(SIGINT, request_campaign_stop);
             return reporting("dustgrow campaign status", [&] { return run_status(opts); });
+        }
+        if (const int reported = report(); reported >= 0) {
+            return reported;
         }
         return exit_bad_input;
     };

@@ -27,7 +27,13 @@ CommandAction add_grow_command(CLI::App& app);
 /// `dustgrow measure`: the structure metrics of aggregate files.
 CommandAction add_measure_command(CLI::App& app);
 
+/// `dustgrow export`: aggregates as extended XYZ, legacy VTK or XDMF.
+CommandAction add_export_command(CLI::App& app);
+
 /// `dustgrow campaign`: validate, run, summary and status of campaigns.
 CommandAction add_campaign_command(CLI::App& app);
+
+/// `dustgrow campaign report` (a subcommand of `campaign`).
+CommandAction add_campaign_report(CLI::App& campaign);
 
 } // namespace dustgrow::app

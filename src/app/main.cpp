@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
     actions.push_back(add_collide_command(app));
     actions.push_back(add_grow_command(app));
     actions.push_back(add_measure_command(app));
+    actions.push_back(add_export_command(app));
     actions.push_back(add_campaign_command(app));
     try {
         app.parse(argc, argv);

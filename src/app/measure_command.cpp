@@ -5,11 +5,13 @@
 #include "dustgrow/core/json.hpp"
 
 #include "dustgrow/archive/aggregate_file.hpp"
+#include "dustgrow/archive/aggregate_source.hpp"
 #include "dustgrow/metrics/metrics.hpp"
 
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -28,6 +30,8 @@ struct MeasureOptions {
     bool csv = false;
     bool allow_checkpoints = false;
     bool allow_overlaps = false;
+    std::string task;    ///< a campaign archive's task
+    bool frames = false; ///< every trajectory frame instead of the final aggregate
 };
 
 const std::map<std::string, std::string>& option_names() {
@@ -41,6 +45,8 @@ const std::map<std::string, std::string>& option_names() {
         {"contact_tolerance", "--contact-tolerance"},
         {"gcs_method", "--gcs-method"},
         {"inertia", "--inertia"},
+        {"task", "--task"},
+        {"frames", "--frames"},
     };
     return names;
 }
@@ -124,6 +130,8 @@ std::string csv_field(const std::string& text) {
 
 struct Measured {
     std::string file;
+    std::string task;
+    std::optional<std::uint32_t> collision;
     std::size_t n;
     double r_eff;
     std::vector<std::pair<Metric, MetricResult>> results;
@@ -152,11 +160,22 @@ int run_measure(MeasureOptions& o) {
         return exit_bad_input;
     }
     // Read every file first: a bad one stops the command before any work.
-    std::vector<std::pair<std::string, MonomerSet>> sets;
+    struct Input {
+        std::string file;
+        std::string task;
+        std::optional<std::uint32_t> collision;
+        MonomerSet set;
+    };
+    std::vector<Input> inputs;
+    AggregateSelection selection;
+    selection.task = o.task;
+    selection.frames = o.frames;
     for (const std::string& file : o.files) {
         try {
-            const Aggregate a = load_aggregate(file);
-            if (!a.status.empty() && a.status != "complete" && !o.allow_checkpoints) {
+            std::vector<SourcedAggregate> found = load_aggregates(file, selection);
+            const SourcedAggregate& a = found.front();
+            // Trajectory frames are finished collisions, also in a checkpoint.
+            if (!o.frames && !a.status.empty() && a.status != "complete" && !o.allow_checkpoints) {
                 std::fprintf(stderr,
                              "%s: %s is a checkpoint (status '%s'), not a finished aggregate; "
                              "finish it with dustgrow grow --resume, or pass "
@@ -164,30 +183,39 @@ int run_measure(MeasureOptions& o) {
                              name.c_str(), file.c_str(), a.status.c_str());
                 return exit_bad_input;
             }
-            sets.push_back({file, MonomerSet{a.positions_cm, a.radii_cm}});
-            validate(sets.back().second);
-            if (!o.allow_overlaps) {
-                try {
-                    require_physical_overlaps(sets.back().second);
-                } catch (const InputError& e) {
-                    std::fprintf(stderr,
-                                 "%s: %s: %s; no growth produces such an aggregate: pass "
-                                 "--allow-overlaps to measure it anyway\n",
-                                 name.c_str(), file.c_str(), e.what());
-                    return exit_bad_input;
+            for (SourcedAggregate& s : found) {
+                inputs.push_back({file, s.task_id, s.collision,
+                                  MonomerSet{std::move(s.positions_cm), std::move(s.radii_cm)}});
+                validate(inputs.back().set);
+                if (!o.allow_overlaps) {
+                    try {
+                        require_physical_overlaps(inputs.back().set);
+                    } catch (const InputError& e) {
+                        std::fprintf(stderr,
+                                     "%s: %s: %s; no growth produces such an aggregate: pass "
+                                     "--allow-overlaps to measure it anyway\n",
+                                     name.c_str(), s.label.c_str(), e.what());
+                        return exit_bad_input;
+                    }
                 }
             }
+        } catch (const InputError&) {
+            throw;
         } catch (const Error& e) {
             std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
             return exit_bad_input;
         }
     }
     std::vector<Measured> rows;
-    for (const auto& [file, set] : sets) {
-        Measured row{file, set.centres_cm.size(), effective_radius_cm(set), {}};
+    bool sourced = false; // some row is an archive task or a frame
+    for (const Input& in : inputs) {
+        Measured row{
+            in.file, in.task, in.collision, in.set.centres_cm.size(), effective_radius_cm(in.set),
+            {}};
         for (const Metric m : metrics) {
-            row.results.emplace_back(m, compute_metric(m, set, o.knobs));
+            row.results.emplace_back(m, compute_metric(m, in.set, o.knobs));
         }
+        sourced = sourced || !in.task.empty() || in.collision.has_value();
         rows.push_back(std::move(row));
     }
     if (o.json) {
@@ -200,8 +228,14 @@ int run_measure(MeasureOptions& o) {
             }
             inner += "}";
             JsonObject o2;
-            o2.string("file", rows[k].file)
-                .integer("n_monomers", static_cast<long long>(rows[k].n))
+            o2.string("file", rows[k].file);
+            if (!rows[k].task.empty()) {
+                o2.string("task", rows[k].task);
+            }
+            if (rows[k].collision) {
+                o2.integer("collision", static_cast<long long>(*rows[k].collision));
+            }
+            o2.integer("n_monomers", static_cast<long long>(rows[k].n))
                 .number("r_eff_cm", rows[k].r_eff)
                 .raw("metrics", inner);
             out += (k > 0 ? ",\n " : "") + o2.str();
@@ -210,15 +244,20 @@ int run_measure(MeasureOptions& o) {
         return exit_ok;
     }
     if (o.csv) {
-        std::string header = "file,n_monomers,r_eff_cm";
+        std::string header =
+            sourced ? "file,task,collision,n_monomers,r_eff_cm" : "file,n_monomers,r_eff_cm";
         for (const Metric m : metrics) {
             const std::string n(to_string(m));
             header += "," + n + "," + n + "_radius_cm," + n + "_reason";
         }
         std::printf("%s\n", header.c_str());
         for (const Measured& row : rows) {
-            std::string line =
-                csv_field(row.file) + "," + std::to_string(row.n) + "," + format_exact(row.r_eff);
+            std::string line = csv_field(row.file) + ",";
+            if (sourced) {
+                line += row.task + "," +
+                        (row.collision ? std::to_string(*row.collision) : std::string()) + ",";
+            }
+            line += std::to_string(row.n) + "," + format_exact(row.r_eff);
             for (const auto& [m, r] : row.results) {
                 line += "," + (r.value ? format_exact(*r.value) : std::string()) + "," +
                         (r.radius_cm ? format_exact(*r.radius_cm) : std::string()) + "," +
@@ -229,7 +268,10 @@ int run_measure(MeasureOptions& o) {
         return exit_ok;
     }
     for (const Measured& row : rows) {
-        std::printf("%s: %zu monomers, r_eff %s cm\n", row.file.c_str(), row.n,
+        const std::string where =
+            row.file + (row.task.empty() ? "" : " task " + row.task) +
+            (row.collision ? " collision " + std::to_string(*row.collision) : "");
+        std::printf("%s: %zu monomers, r_eff %s cm\n", where.c_str(), row.n,
                     format_exact(row.r_eff).c_str());
         for (const auto& [m, r] : row.results) {
             const std::string value = r.value ? format_exact(*r.value) : "undefined";
@@ -280,6 +322,13 @@ CommandAction add_measure_command(CLI::App& app) {
     cmd->add_flag("--allow-overlaps", o.allow_overlaps,
                   "also measure aggregates no growth produces (two monomers overlapping by "
                   "more than 0.5 r_min, coincident centres): foreign data");
+    cmd->add_option("--task", o.task,
+                    "with a campaign archive: the task to measure (its 16-hex-digit id or a "
+                    "unique prefix)");
+    cmd->add_flag("--frames", o.frames,
+                  "measure every stored trajectory frame (the aggregate after each collision, "
+                  "grown with --trajectory or [output] trajectory) instead of the final "
+                  "aggregate; one row per frame, with its collision");
     cmd->add_flag("--json", o.json, "a JSON list, one object per file");
     cmd->add_flag("--csv", o.csv, "CSV, one row per file");
     return [options, cmd]() -> int {

@@ -60,7 +60,7 @@ constexpr std::string_view set_keys[] = {"method", "distribution", "temperature_
 constexpr std::string_view metrics_keys[] = {
     "compute",           "points_fee", "points_ch",      "gcs_directions",   "gcs_method",
     "gcs_grid_fraction", "inertia",    "mvee_tolerance", "contact_tolerance"};
-constexpr std::string_view output_keys[] = {"trajectory"};
+constexpr std::string_view output_keys[] = {"trajectory", "trajectory_replicas"};
 
 /// Levenshtein distance.
 std::size_t edit_distance(std::string_view a, std::string_view b) {
@@ -600,6 +600,16 @@ void read_output(const Reader& in, const toml::table* table, Manifest& m) {
     in.check_keys(*table, "[output]", output_keys);
     if (const toml::node* node = table->get("trajectory")) {
         m.trajectory = in.boolean_value(*node, "output.trajectory");
+    }
+    if (const toml::node* node = table->get("trajectory_replicas")) {
+        m.trajectory_replicas =
+            static_cast<std::uint32_t>(in.integer_in(*node, "output.trajectory_replicas", 1, 100000,
+                                                     "[1, 100000] (with trajectory = true)"));
+        if (!m.trajectory) {
+            in.fail(*node, "output.trajectory_replicas = " + std::to_string(m.trajectory_replicas) +
+                               " needs output.trajectory = true (it limits the trajectory to "
+                               "the first replicas of every set)");
+        }
     }
 }
 

@@ -338,7 +338,7 @@ bool reducer_loop(Comm& comm) {
 // The worker role.
 
 /// Returns whether the campaign stopped (rather than completed).
-bool worker_loop(Comm& comm, const std::vector<Task>& tasks, bool trajectory,
+bool worker_loop(Comm& comm, const std::vector<Task>& tasks, const Manifest& manifest,
                  const CampaignRunOptions& options, StopWatch& stop) {
     std::map<std::uint64_t, const Task*> by_id;
     for (const Task& t : tasks) {
@@ -376,11 +376,12 @@ bool worker_loop(Comm& comm, const std::vector<Task>& tasks, bool trajectory,
         if (found == by_id.end()) {
             throw Error("internal error: the master sent unknown task " + task_id_text(id));
         }
-        TaskRunControl control = task_control(options, trajectory, stop, [&] {
-            if (comm.poll(0, tag_stop)) {
-                stop.set();
-            }
-        });
+        TaskRunControl control = task_control(
+            options, manifest.records_trajectory(found->second->coordinates.replica), stop, [&] {
+                if (comm.poll(0, tag_stop)) {
+                    stop.set();
+                }
+            });
         control.checkpoint = [&](const std::string& bytes, std::uint32_t done) {
             ByteWriter out;
             out.u64(id);
@@ -925,7 +926,8 @@ void Master::run_inline() {
         // The live status, the lock and the archive are kept up to date while
         // the task runs (also while it measures, which reports no collisions).
         TaskRunControl control =
-            task_control(options_, manifest_.trajectory, stop_, [this] { maintain(false); });
+            task_control(options_, manifest_.records_trajectory(task.coordinates.replica), stop_,
+                         [this] { maintain(false); });
         control.checkpoint = [&](const std::string& image, std::uint32_t collisions) {
             checkpoint(id, image, collisions);
             maintain(false);
@@ -1130,7 +1132,7 @@ CampaignRunResult run_campaign(const Manifest& manifest, const CampaignRunOption
     }
     const bool stopped = comm.rank() == 1 && comm.size() >= 3
                              ? reducer_loop(comm)
-                             : worker_loop(comm, tasks, manifest.trajectory, options, stop);
+                             : worker_loop(comm, tasks, manifest, options, stop);
     result.outcome = stopped ? CampaignOutcome::stopped : CampaignOutcome::complete;
     return result;
 }

@@ -61,6 +61,31 @@ inline Invocation run_dustgrow(const std::string& arguments) {
     return r;
 }
 
+/// A shell command line with a watchdog: coreutils `timeout` ends it (exit
+/// 124, the test then fails on the status) after `timeout_s`; stdout and
+/// stderr are captured together.
+inline Invocation run_bounded(const std::string& command, double timeout_s = 600.0) {
+    const std::string line =
+        "timeout -k 10 " + std::to_string(static_cast<int>(timeout_s)) + " " + command + " 2>&1";
+    Invocation r;
+    FILE* pipe = popen(line.c_str(), "r");
+    EXPECT_NE(pipe, nullptr);
+    std::array<char, 4096> buffer{};
+    std::size_t n;
+    while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) {
+        r.out.append(buffer.data(), n);
+    }
+    const int raw = pclose(pipe);
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.err = r.out;
+    return r;
+}
+
+/// `dustgrow ARGUMENTS` with a watchdog (run_bounded).
+inline Invocation run_dustgrow_bounded(const std::string& arguments, double timeout_s = 600.0) {
+    return run_bounded(std::string(DUSTGROW_EXECUTABLE) + " " + arguments, timeout_s);
+}
+
 /// The external reference data (../shared/reference beside the repository,
 /// or $DUSTGROW_SHARED_DIR); empty when it is not there.
 inline std::string shared_directory() {

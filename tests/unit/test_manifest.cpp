@@ -582,4 +582,26 @@ TEST(ManifestPhysics, HysteresisAndModelRevision) {
 }
 
 } // namespace
+// [output] trajectory_replicas limits the trajectory to the first replicas of
+// every set (what campaign report measures frame by frame), and is refused
+// without trajectory = true or outside its range, naming the key.
+TEST(Manifest, TrajectoryForTheFirstReplicasOnly) {
+    const Manifest m =
+        parse(manifest_text() + "[output]\ntrajectory = true\ntrajectory_replicas = 1\n");
+    EXPECT_TRUE(m.records_trajectory(0));
+    EXPECT_FALSE(m.records_trajectory(1));
+    const Manifest all = parse(manifest_text() + "[output]\ntrajectory = true\n");
+    EXPECT_TRUE(all.records_trajectory(0));
+    EXPECT_TRUE(all.records_trajectory(1));
+    EXPECT_FALSE(parse(manifest_text()).records_trajectory(0));
+    const std::string alone = error_of(manifest_text() + "[output]\ntrajectory_replicas = 2\n");
+    EXPECT_NE(alone.find("output.trajectory_replicas = 2 needs output.trajectory = true"),
+              std::string::npos)
+        << alone;
+    const std::string zero =
+        error_of(manifest_text() + "[output]\ntrajectory = true\ntrajectory_replicas = 0\n");
+    EXPECT_NE(zero.find("output.trajectory_replicas"), std::string::npos) << zero;
+    EXPECT_NE(zero.find("[1, 100000]"), std::string::npos) << zero;
+}
+
 } // namespace dustgrow::campaign

@@ -50,6 +50,13 @@ struct Manifest {
     MetricOptions metric_options;
     // [output]
     bool trajectory = false;
+    /// With `trajectory`: record it only for replicas 0 … K − 1 (0: every replica).
+    std::uint32_t trajectory_replicas = 0;
+
+    /// Whether the task of this replica keeps the aggregate after every collision.
+    [[nodiscard]] bool records_trajectory(std::uint32_t replica) const {
+        return trajectory && (trajectory_replicas == 0 || replica < trajectory_replicas);
+    }
 };
 
 /// Parses and validates; throws ManifestError.
