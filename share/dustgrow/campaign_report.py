@@ -215,10 +215,13 @@ def temperature_figures(figs, archive, metrics):
                     ax.axhline(r["mean"], color=COLOURS[dist], ls="--", lw=1,
                                label=f"{dist} sticking (n = {r['n']})")
             ax.set_xscale("log")
+            low, high = ax.get_ylim()  # a band along the foot for the n labels
+            ax.set_ylim(low - 0.18 * (high - low), high)
             if temps:
                 ax.set_xticks(temps)
                 ax.set_xticklabels([f"{t:g}" for t in temps])
                 ax.set_xlim(min(temps) / 1.6, max(temps) * 1.6)
+            ax.minorticks_off()
             ax.set_xlabel("gas temperature T (K)")
             ax.set_ylabel(LABELS[metric])
             ax.set_title(f"N = {n}", fontsize=10)
@@ -606,22 +609,30 @@ def render_figures(figs, archive, metric):
 def measure_frames(dustgrow, archive, metrics, limit):
     """Every trajectory frame of the tasks that kept one, measured by
     `dustgrow measure --frames`."""
-    out = []
+    from concurrent.futures import ThreadPoolExecutor
     tasks = [t for t in archive["tasks"] if t["status"] == "complete" and t["trajectory"]]
     tasks.sort(key=lambda t: (t["method"], t["distribution"], t["temperature_K"], t["replica"]))
-    for t in tasks[:limit]:
+
+    def measure(t):
         cmd = [dustgrow, "measure", archive["path"], "--task", t["id"], "--frames", "--json",
                "--metrics", ",".join(metrics), "--seed", str(t["seed"])] + archive["metric_options"]
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode != 0:
-            fail(f"measuring the frames of task {t['id']} failed: {done.stderr.strip()}", 1)
-        frames = [{"collision": row["collision"], "n_monomers": row["n_monomers"],
-                   "metrics": {m: row["metrics"][m]["value"] for m in metrics}}
-                  for row in json.loads(done.stdout)]
-        out.append({"task": t["id"], "method": t["method"], "distribution": t["distribution"],
-                    "temperature_K": t["temperature_K"], "replica": t["replica"],
-                    "final": {"n_monomers": t["n_monomers"], "metrics": t["metrics"]},
-                    "frames": frames})
+        return t, subprocess.run(cmd, capture_output=True, text=True)
+
+    out = []
+    # one dustgrow measure per task, as many at once as there are cores; the
+    # order of the results is the order of the tasks
+    with ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
+        for t, done in pool.map(measure, tasks[:limit]):
+            if done.returncode != 0:
+                fail(f"measuring the frames of task {t['id']} failed: {done.stderr.strip()}", 1)
+            frames = [{"collision": row["collision"], "n_monomers": row["n_monomers"],
+                       "metrics": {m: row["metrics"][m]["value"] for m in metrics}}
+                      for row in json.loads(done.stdout)]
+            out.append({"task": t["id"], "method": t["method"],
+                        "distribution": t["distribution"], "temperature_K": t["temperature_K"],
+                        "replica": t["replica"],
+                        "final": {"n_monomers": t["n_monomers"], "metrics": t["metrics"]},
+                        "frames": frames})
     return out
 
 
