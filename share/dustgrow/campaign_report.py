@@ -185,7 +185,7 @@ def temperature_figures(figs, archive, metrics):
     if not ns:
         return
     for metric in metrics:
-        fig, axes, legend_ax = panels(1, len(ns), (4.2 * len(ns) + 0.8, 4.4))
+        fig, axes, legend_ax = panels(1, len(ns), (max(8.0, 4.2 * len(ns) + 0.8), 4.6))
         data = []
         for ax, n in zip(axes[0], ns):
             temps = sorted({r["temperature_K"] for r in rows(summary, method="collision",
@@ -228,7 +228,7 @@ def temperature_figures(figs, archive, metrics):
             ax.grid(alpha=0.3, which="major")
         handles, labels = axes[0][0].get_legend_handles_labels()
         if handles:
-            put_legend(legend_ax, handles, labels, min(4, len(handles)))
+            put_legend(legend_ax, handles, labels, min(2 if len(ns) == 1 else 4, len(handles)))
         fig.suptitle(f"{SHORT[metric]} against temperature (mean ± SE; numbers: n per point)",
                      fontsize=11)
         figs.save(fig, f"temperature_{metric}", f"{SHORT[metric]} against temperature",
@@ -297,7 +297,7 @@ def sensitivity_figure(figs, archive, metrics):
     ns = sorted({s["n_monomers"] for s in slopes})
     if not ns:
         return
-    fig, axes, _ = panels(1, len(ns), (5.5 * len(ns) + 0.8, 4.2), legend=False)
+    fig, axes, _ = panels(1, len(ns), (max(7.0, 5.5 * len(ns) + 0.8), 4.2), legend=False)
     data = []
     for ax, n in zip(axes[0], ns):
         for k, dist in enumerate(DISTRIBUTIONS):
@@ -583,17 +583,26 @@ def render_figures(figs, archive, metric):
                 continue
             chosen = [("lowest", group[0]), ("median", group[(len(group) - 1) // 2]),
                       ("highest", group[-1])]
+            if len(group) == 1:  # each aggregate drawn once
+                chosen = [("only", group[0])]
+            elif len(group) == 2:
+                chosen = [chosen[0], chosen[2]]
             picks.append((temp, chosen))
         if not picks:
             continue
-        fig, axes, _ = panels(len(picks), 3, (9, 3.0 * len(picks) + 0.5), legend=False)
+        cols = max(len(chosen) for _, chosen in picks)
+        fig, axes, _ = panels(len(picks), cols, (max(6.0, 3.0 * cols), 3.0 * len(picks) + 0.5),
+                              legend=False)
         data = []
         for row, (temp, chosen) in enumerate(picks):
+            for col in range(len(chosen), cols):
+                axes[row][col].axis("off")
             for col, (which, t) in enumerate(chosen):
                 ax = axes[row][col]
                 render(ax, t["positions_cm"], t["radii_cm"], to_rgb(COLOURS[dist]))
                 where = f"{temp:g} K, " if method == "collision" else ""
-                ax.set_title(f"{where}{which} {SHORT[metric]} = {t['metrics'][metric]:.3f}\n"
+                which_text = "" if which == "only" else which + " "
+                ax.set_title(f"{where}{which_text}{SHORT[metric]} = {t['metrics'][metric]:.3f}\n"
                              f"replica {t['replica']}, task {t['id'][:8]}", fontsize=8)
                 data.append({"temperature_K": temp, "which": which, "task": t["id"],
                              "replica": t["replica"], "value": t["metrics"][metric]})
