@@ -40,7 +40,10 @@ struct GrowOptions {
     int threads = 1;
     bool no_relax = false;
     bool trajectory = false;
+    bool trajectory_state = false;
     bool resume = false;
+    std::string from;     ///< restart from this file's frame
+    long long frame = -1; ///< the collision of that frame
     std::uint32_t checkpoint_every = 1;
     double checkpoint_interval_s = 60.0;
     std::uint32_t stop_after_collisions = 0;
@@ -57,6 +60,8 @@ const std::map<std::string, std::string>& option_names() {
         {"threads", "--threads"},
         {"checkpoint_every", "--checkpoint-every"},
         {"max_steps", "--max-steps"},
+        {"from", "--from"},
+        {"frame", "--frame"},
     };
     return names;
 }
@@ -113,7 +118,30 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
     const std::string state_path = text_output ? o.out + ".h5" : o.out;
 
     GrowthState state;
-    if (file_exists(state_path)) {
+    if (!o.from.empty() || o.frame >= 0) {
+        // A new growth that starts where a stored one was after collision K.
+        if (o.from.empty() || o.frame < 0) {
+            throw InputError(o.from.empty() ? "from" : "frame", "(missing)",
+                             "--from FILE and --frame K together");
+        }
+        if (o.resume || file_exists(state_path)) {
+            std::fprintf(stderr,
+                         "%s: --from starts a new growth: %s must not exist yet (and --resume "
+                         "continues it later without --from)\n",
+                         name.c_str(), state_path.c_str());
+            return exit_bad_input;
+        }
+        GrowthState stored;
+        try {
+            stored = read_growth_file(o.from);
+        } catch (const ArchiveError& e) {
+            std::fprintf(stderr, "%s: --from: %s\n", name.c_str(), e.what());
+            return exit_bad_input;
+        }
+        state = restart_at_frame(stored, static_cast<std::uint32_t>(o.frame), p);
+        spdlog::info("starting from {} after collision {} ({} monomers)", o.from, o.frame,
+                     state.particles.size());
+    } else if (file_exists(state_path)) {
         if (!o.resume) {
             std::fprintf(stderr,
                          "%s: %s exists; pass --resume to continue it, or remove it to start "
@@ -190,7 +218,8 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
         control.stop_after_collisions = o.stop_after_collisions;
     }
     control.stop_requested = &stop_signal;
-    control.record_trajectory = o.trajectory;
+    control.record_trajectory = o.trajectory || o.trajectory_state;
+    control.record_trajectory_state = o.trajectory_state;
     control.checkpoint = save;
     control.on_collision = [&](const GrowthState& s, const CollisionRecord& r) {
         const double elapsed =
@@ -340,6 +369,14 @@ CommandAction add_grow_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_flag("--no-relax", o.no_relax, "keep the raw aggregate (sticking only)");
     cmd->add_flag("--trajectory", o.trajectory, "store the monomers after every collision");
+    cmd->add_flag("--trajectory-state", o.trajectory_state,
+                  "--trajectory with the full state of every frame (velocities, spins, forces, "
+                  "contact history): a restartable target for --from");
+    cmd->add_option("--from", o.from,
+                    "start from the frame --frame K of this file (grown with "
+                    "--trajectory-state): the same growth, with any accuracy knobs; the next "
+                    "collisions draw what the stored growth drew");
+    cmd->add_option("--frame", o.frame, "with --from: the collision after which to start");
     cmd->add_option("--checkpoint-every", o.checkpoint_every,
                     "write the checkpoint every K collisions")
         ->capture_default_str();

@@ -525,6 +525,20 @@ void write_growth_contents(const hdf5::File& f, const GrowthState& state,
                                 "cm", "monomer centres after this collision");
             hdf5::write_doubles(f, std::string(name) + "/radii_cm", frame.radii_cm, {k}, "cm",
                                 "monomer radii");
+            if (frame.state) { // --trajectory-state: what continuing from here needs
+                const ParticleState& q = frame.state->particles;
+                const std::string g = std::string(name) + "/state/";
+                hdf5::create_group(f, std::string(name) + "/state");
+                hdf5::write_doubles(f, g + "velocities_cm_s", interleave(q.vx, q.vy, q.vz), {k, 3},
+                                    "cm/s", "monomer velocities after this collision");
+                hdf5::write_doubles(f, g + "spins_rad_s", interleave(q.wx, q.wy, q.wz), {k, 3},
+                                    "rad/s", "monomer angular velocities after this collision");
+                hdf5::write_doubles(f, g + "forces_dyn", interleave(q.fx, q.fy, q.fz), {k, 3},
+                                    "dyn", "forces of the last force evaluation");
+                hdf5::write_doubles(f, g + "torques_dyn_cm", interleave(q.tx, q.ty, q.tz), {k, 3},
+                                    "dyn cm", "torques of the last force evaluation");
+                write_contacts(f, g, frame.state->contacts, "after this collision");
+            }
         }
     }
 }
@@ -554,6 +568,31 @@ std::string growth_file_image(const GrowthState& state, const RunProvenance& pro
 
 namespace {
 
+/// A ParticleState from N×3 rows (row major) and the radii, as written.
+ParticleState build_particles(const std::string& path, const std::vector<double>& positions,
+                              const std::vector<double>& velocities,
+                              const std::vector<double>& spins, const std::vector<double>& forces,
+                              const std::vector<double>& torques, const std::vector<double>& radii,
+                              double density_g_cm3) {
+    ParticleState p;
+    for (std::size_t i = 0; i < radii.size(); ++i) {
+        if (!(radii[i] > 0.0) || !std::isfinite(radii[i])) {
+            throw ArchiveError(path + ": radius " + format_exact(radii[i]) + " of monomer " +
+                               std::to_string(i) + " is not positive");
+        }
+        p.add({positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]},
+              {velocities[3 * i], velocities[3 * i + 1], velocities[3 * i + 2]},
+              {spins[3 * i], spins[3 * i + 1], spins[3 * i + 2]}, radii[i], density_g_cm3);
+        p.fx[i] = forces[3 * i];
+        p.fy[i] = forces[3 * i + 1];
+        p.fz[i] = forces[3 * i + 2];
+        p.tx[i] = torques[3 * i];
+        p.ty[i] = torques[3 * i + 1];
+        p.tz[i] = torques[3 * i + 2];
+    }
+    return p;
+}
+
 GrowthState read_growth_contents(const hdf5::File& f) {
     const std::string& path = f.path;
     check_is_dustgrow(f);
@@ -568,23 +607,8 @@ GrowthState read_growth_contents(const hdf5::File& f) {
     const auto spins = read_rows(f, "/aggregate/spins_rad_s", n, 3);
     const auto forces = read_rows(f, "/state/forces_dyn", n, 3);
     const auto torques = read_rows(f, "/state/torques_dyn_cm", n, 3);
-    ParticleState& p = state.particles;
-    for (std::size_t i = 0; i < n; ++i) {
-        if (!(radii[i] > 0.0) || !std::isfinite(radii[i])) {
-            throw ArchiveError(path + ": radius " + format_exact(radii[i]) + " of monomer " +
-                               std::to_string(i) + " is not positive");
-        }
-        p.add({positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]},
-              {velocities[3 * i], velocities[3 * i + 1], velocities[3 * i + 2]},
-              {spins[3 * i], spins[3 * i + 1], spins[3 * i + 2]}, radii[i],
-              state.parameters.physics.density_g_cm3);
-        p.fx[i] = forces[3 * i];
-        p.fy[i] = forces[3 * i + 1];
-        p.fz[i] = forces[3 * i + 2];
-        p.tx[i] = torques[3 * i];
-        p.ty[i] = torques[3 * i + 1];
-        p.tz[i] = torques[3 * i + 2];
-    }
+    state.particles = build_particles(path, positions, velocities, spins, forces, torques, radii,
+                                      state.parameters.physics.density_g_cm3);
     state.contacts = read_contacts(f, "/state/", n);
     if (hdf5::exists(f, "/state/relax_start_positions_cm")) {
         const auto start = read_rows(f, "/state/relax_start_positions_cm", n, 3);
@@ -628,6 +652,18 @@ GrowthState read_growth_contents(const hdf5::File& f) {
             frame.radii_cm = hdf5::read_doubles(f, std::string(name) + "/radii_cm");
             frame.positions_cm =
                 read_rows(f, std::string(name) + "/positions_cm", frame.radii_cm.size(), 3);
+            const std::string g = std::string(name) + "/state/";
+            if (hdf5::exists(f, std::string(name) + "/state")) {
+                const std::size_t k = frame.radii_cm.size();
+                FrameState full;
+                full.particles = build_particles(
+                    path, frame.positions_cm, read_rows(f, g + "velocities_cm_s", k, 3),
+                    read_rows(f, g + "spins_rad_s", k, 3), read_rows(f, g + "forces_dyn", k, 3),
+                    read_rows(f, g + "torques_dyn_cm", k, 3), frame.radii_cm,
+                    state.parameters.physics.density_g_cm3);
+                full.contacts = read_contacts(f, g, k);
+                frame.state = std::move(full);
+            }
             state.trajectory.push_back(std::move(frame));
         }
     }

@@ -526,6 +526,62 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
 
 } // namespace
 
+GrowthState restart_at_frame(const GrowthState& stored, std::uint32_t collision,
+                             const GrowthParameters& parameters) {
+    validate(parameters);
+    require_current_model(parameters.physics);
+    if (draw_identity(parameters) != draw_identity(stored.parameters) ||
+        parameters.seed != stored.parameters.seed) {
+        GrowthParameters a = stored.parameters;
+        GrowthParameters b = parameters;
+        a.physics = without_knobs(a.physics);
+        b.physics = without_knobs(b.physics);
+        std::string difference = parameter_difference(canonical_text(a), canonical_text(b));
+        if (parameters.seed != stored.parameters.seed) {
+            difference = "the seed: stored " + std::to_string(stored.parameters.seed) +
+                         ", requested " + std::to_string(parameters.seed);
+        } else if (difference.empty()) {
+            difference = "the model switches";
+        }
+        throw InputError("from", "(the stored growth)",
+                         "the same growth as the one stored, with other accuracy knobs at most "
+                         "(the draws must be the same); it differs in " +
+                             difference);
+    }
+    const auto frame =
+        std::find_if(stored.trajectory.begin(), stored.trajectory.end(),
+                     [&](const TrajectoryFrame& f) { return f.collision == collision; });
+    if (frame == stored.trajectory.end() || !frame->state || collision > stored.collisions.size()) {
+        std::string with_state;
+        for (const TrajectoryFrame& f : stored.trajectory) {
+            if (f.state) {
+                with_state += (with_state.empty() ? "" : ", ") + std::to_string(f.collision);
+            }
+        }
+        throw InputError("frame", std::to_string(collision),
+                         with_state.empty()
+                             ? std::string("a frame with its full state (none is stored: grow "
+                                           "with --trajectory-state)")
+                             : "a frame with its full state (collisions " + with_state + ")");
+    }
+    GrowthState state;
+    state.parameters = parameters;
+    state.phase = GrowthPhase::growing;
+    state.particles = frame->state->particles;
+    state.contacts = frame->state->contacts;
+    state.collisions.assign(stored.collisions.begin(), stored.collisions.begin() + collision);
+    for (const TrajectoryFrame& f : stored.trajectory) {
+        if (f.collision <= collision) {
+            state.trajectory.push_back(f);
+        }
+    }
+    if (state.collisions_remaining() == 0) {
+        throw InputError("frame", std::to_string(collision),
+                         "a frame before the last collision (after it nothing is left to grow)");
+    }
+    return state;
+}
+
 GrowthState start_growth(const GrowthParameters& parameters) {
     validate(parameters);
     require_current_model(parameters.physics);
@@ -583,6 +639,9 @@ GrowthStatus continue_growth(GrowthState& state, const GrowthControl& control) {
                 const Vec3 p = state.particles.position(i);
                 frame.positions_cm.insert(frame.positions_cm.end(), {p.x, p.y, p.z});
                 frame.radii_cm.push_back(state.particles.radius_cm[i]);
+            }
+            if (control.record_trajectory_state) {
+                frame.state = FrameState{state.particles, state.contacts};
             }
             state.trajectory.push_back(std::move(frame));
         }

@@ -3,6 +3,8 @@
 // nothing already on disk touched.
 #include "run_command.hpp"
 
+#include "dustgrow/archive/aggregate_file.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -178,6 +180,74 @@ TEST(GrowCli, AFullDiskIsNamed) {
     std::system(("umount " + mount).c_str());
     EXPECT_NE(full.status, 0);
     EXPECT_NE(full.err.find("No space left on device"), std::string::npos) << full.err;
+}
+
+// Restartable targets: a frame stored with --trajectory-state continues the
+// growth bit for bit (the same parameters), and with another accuracy knob
+// draws the same next projectile (the paired single collision of
+// accuracy.md). Frames without their state, another growth, a frame with
+// nothing after it are refused, naming the option.
+TEST(GrowCli, FullStateFramesRestartTheGrowth) {
+    const std::string dir = fresh_directory("grow_restart");
+    const std::string growth = " --n-monomers 6 --profile fast --distribution lognormal --seed 3";
+    ASSERT_EQ(run_dustgrow("grow" + growth + " --trajectory-state --out " + dir + "/a.h5").status,
+              0);
+    const auto again =
+        run_dustgrow("grow" + growth + " --from " + dir + "/a.h5 --frame 2 --out " + dir + "/b.h5");
+    ASSERT_EQ(again.status, 0) << again.err;
+    const dustgrow::GrowthState a = dustgrow::read_growth_file(dir + "/a.h5");
+    const dustgrow::GrowthState b = dustgrow::read_growth_file(dir + "/b.h5");
+    ASSERT_EQ(a.particles.size(), b.particles.size());
+    for (std::size_t i = 0; i < a.particles.size(); ++i) {
+        EXPECT_EQ(a.particles.position(i), b.particles.position(i)) << i;
+        EXPECT_EQ(a.particles.velocity(i), b.particles.velocity(i)) << i;
+        EXPECT_EQ(a.particles.spin(i), b.particles.spin(i)) << i;
+    }
+    ASSERT_EQ(a.collisions.size(), b.collisions.size());
+    for (std::size_t k = 0; k < a.collisions.size(); ++k) {
+        EXPECT_EQ(a.collisions[k].steps, b.collisions[k].steps) << k;
+        EXPECT_EQ(a.collisions[k].energy_change_erg, b.collisions[k].energy_change_erg) << k;
+    }
+    ASSERT_TRUE(a.trajectory.at(1).state.has_value());
+    // With another time step: the next collision draws what the stored one drew.
+    const auto knob =
+        run_dustgrow("grow" + growth + " --dt-factor 0.005 --from " + dir +
+                     "/a.h5 --frame 2 --stop-after-collisions 3 --out " + dir + "/c.h5");
+    ASSERT_EQ(knob.status, 3) << knob.err; // stopped after collision 3, resumable
+    const dustgrow::GrowthState c = dustgrow::read_growth_file(dir + "/c.h5");
+    ASSERT_EQ(c.collisions.size(), 3u);
+    EXPECT_EQ(c.collisions[2].projectile_radius_cm, a.collisions[2].projectile_radius_cm);
+    EXPECT_EQ(c.collisions[2].speed_cm_s, a.collisions[2].speed_cm_s);
+    EXPECT_EQ(c.collisions[2].offset_1_cm, a.collisions[2].offset_1_cm);
+    EXPECT_EQ(c.collisions[2].offset_2_cm, a.collisions[2].offset_2_cm);
+    EXPECT_NE(c.collisions[2].steps, a.collisions[2].steps); // the knob did act
+    // Refusals.
+    ASSERT_EQ(run_dustgrow("grow" + growth + " --trajectory --out " + dir + "/plain.h5").status, 0);
+    struct Case {
+        std::string arguments;
+        const char* says;
+    };
+    for (const Case& c2 : {
+             Case{growth + " --from " + dir + "/plain.h5 --frame 2 --out " + dir + "/x1.h5",
+                  "--trajectory-state"},
+             Case{" --n-monomers 6 --profile fast --distribution lognormal --seed 4 --from " + dir +
+                      "/a.h5 --frame 2 --out " + dir + "/x2.h5",
+                  "same growth"},
+             Case{growth + " --from " + dir + "/a.h5 --frame 4 --out " + dir + "/x3.h5",
+                  "nothing is left"},
+             Case{growth + " --from " + dir + "/a.h5 --frame 9 --out " + dir + "/x4.h5",
+                  "--frame = 9"},
+             Case{growth + " --frame 2 --out " + dir + "/x5.h5", "--from"},
+             Case{growth + " --from " + dir + "/a.h5 --frame 2 --out " + dir + "/b.h5",
+                  "must not exist"},
+         }) {
+        const auto r = run_dustgrow("grow" + c2.arguments);
+        EXPECT_EQ(r.status, 2) << c2.arguments << ": " << r.err;
+        EXPECT_NE(r.err.find(c2.says), std::string::npos) << c2.arguments << ": " << r.err;
+    }
+    for (const char* name : {"x1.h5", "x2.h5", "x3.h5", "x4.h5", "x5.h5"}) {
+        EXPECT_FALSE(std::ifstream(dir + "/" + name).good()) << name;
+    }
 }
 
 } // namespace

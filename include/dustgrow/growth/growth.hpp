@@ -58,11 +58,22 @@ struct CollisionRecord {
 enum class GrowthPhase { growing, relaxing, complete };
 std::string_view to_string(GrowthPhase phase);
 
-/// The monomers after one collision (with --trajectory).
+/// What a growth needs to continue from a frame: the whole aggregate
+/// (velocities, spins, the forces and torques of the last evaluation) and the
+/// contact history, as a checkpoint after that collision holds them.
+struct FrameState {
+    ParticleState particles;
+    ContactList contacts;
+};
+
+/// The monomers after one collision (with --trajectory); with
+/// --trajectory-state also the full state, so that the next collision can be
+/// run again from it (restart_at_frame).
 struct TrajectoryFrame {
     std::uint32_t collision = 0;
     std::vector<double> positions_cm; ///< N×3, row major
     std::vector<double> radii_cm;
+    std::optional<FrameState> state;
 };
 
 /// Everything needed to continue a growth.
@@ -105,6 +116,14 @@ struct GrowthState {
 /// axis with surfaces 2.02e-6 cm apart; one monomer for sticking).
 GrowthState start_growth(const GrowthParameters& parameters);
 
+/// The growth as it was right after collision `collision` of `stored`, from
+/// that frame's full state (a checkpoint of that instant), to continue with
+/// `parameters`: the same growth (the same draws: equal without_knobs
+/// canonical text) with any accuracy knobs and model switches. Throws
+/// InputError naming what differs, or that the frame holds no full state.
+GrowthState restart_at_frame(const GrowthState& stored, std::uint32_t collision,
+                             const GrowthParameters& parameters);
+
 /// How to run, not what to compute: nothing here changes the result.
 struct GrowthControl {
     /// Threads and work split of the force loop (results do not depend on them).
@@ -121,6 +140,8 @@ struct GrowthControl {
     /// where a front end looks for stop messages or deadlines and sets the flag.
     std::function<void()> poll;
     bool record_trajectory = false;
+    /// With record_trajectory: every frame keeps the full state too.
+    bool record_trajectory_state = false;
     std::function<void(const GrowthState&)> checkpoint;
     std::function<void(const GrowthState&, const CollisionRecord&)> on_collision;
     std::function<void(const GrowthState&)> on_relax_progress;
