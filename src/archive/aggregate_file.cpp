@@ -14,6 +14,7 @@
 #include <fcntl.h>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <sstream>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -231,6 +232,10 @@ void write_collisions(const hdf5::File& f, const std::vector<CollisionRecord>& r
     hdf5::write_doubles(f, g + "/approach_skipped_s",
                         column(rows, &CollisionRecord::approach_skipped_s), {n}, "s",
                         "short approach: the time the skipped stretch would have taken");
+    hdf5::write_doubles(f, g + "/contact_travel_cm",
+                        column(rows, &CollisionRecord::contact_travel_cm), {n}, "cm",
+                        "how far the projectile's centre moved from its first contact to the end "
+                        "of the accepted run, in the centre-of-mass frame (0 for sticking)");
     hdf5::write_doubles(f, g + "/energy_change_erg",
                         column(rows, &CollisionRecord::energy_change_erg), {n}, "erg",
                         "E_low = KE + U_vdW + sum k_out delta^2/4 at the end of the accepted run "
@@ -302,10 +307,15 @@ std::vector<CollisionRecord> read_collisions(const hdf5::File& f) {
         short_approach ? doubles("approach_skipped_cm") : std::vector<double>(n, 0.0);
     const auto skipped_s =
         short_approach ? doubles("approach_skipped_s") : std::vector<double>(n, 0.0);
+    // Files written before it was recorded: not known.
+    const auto travel = hdf5::exists(f, g + "/contact_travel_cm")
+                            ? doubles("contact_travel_cm")
+                            : std::vector<double>(n, std::numeric_limits<double>::quiet_NaN());
     std::vector<CollisionRecord> rows(n);
     for (std::size_t k = 0; k < n; ++k) {
         CollisionRecord& r = rows[k];
         r.index = index[k];
+        r.contact_travel_cm = travel[k];
         r.projectile_radius_cm = radius[k];
         r.speed_cm_s = speed[k];
         r.offset_1_cm = u1[k];

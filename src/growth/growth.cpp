@@ -127,6 +127,7 @@ struct CollisionRun {
     double dt_s = 0.0;
     std::uint64_t steps = 0; ///< steps taken, whatever the end
     std::uint64_t first_contact_step = 0;
+    double contact_travel_cm = 0.0; ///< the projectile's, first contact to the end (COM frame)
     double energy_change_erg = 0.0;
     double energy_rise_erg = 0.0;
     double energy_window_rise_erg = 0.0;
@@ -165,6 +166,11 @@ CollisionRun run_collision(std::uint32_t index, ParticleState particles, const C
     CollisionRun run;
     run.dt_s = dt;
     bool touched = false;
+    Vec3 at_contact; // the projectile relative to the system's centre of mass
+    const auto relative_position = [&] {
+        const ParticleState& p = system.particles();
+        return p.position(projectile) - centre_of_mass(p);
+    };
     SettleRule early_end(physics, r_min, dt); // off in the paper profile
     while (true) {
         system.step();
@@ -183,6 +189,7 @@ CollisionRun run_collision(std::uint32_t index, ParticleState particles, const C
                 if (c.b == projectile) {
                     touched = true;
                     run.first_contact_step = step;
+                    at_contact = relative_position();
                     break;
                 }
             }
@@ -208,6 +215,7 @@ CollisionRun run_collision(std::uint32_t index, ParticleState particles, const C
         }
     }
     run.steps = system.steps();
+    run.contact_travel_cm = norm(relative_position() - at_contact);
     if (std::string failure = watch.check_energy(system); !failure.empty()) {
         run.end = RunEnd::failed;
         run.failure = "end: " + failure;
@@ -346,6 +354,7 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
         zero_centre_of_mass_velocity(run.particles);
         record.steps = run.steps;
         record.time_to_first_contact_s = static_cast<double>(run.first_contact_step) * run.dt_s;
+        record.contact_travel_cm = run.contact_travel_cm;
         record.energy_change_erg = run.energy_change_erg;
         record.energy_rise_erg = run.energy_rise_erg;
         record.energy_window_rise_erg = run.energy_window_rise_erg;

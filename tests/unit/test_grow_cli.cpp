@@ -207,6 +207,11 @@ TEST(GrowCli, FullStateFramesRestartTheGrowth) {
     for (std::size_t k = 0; k < a.collisions.size(); ++k) {
         EXPECT_EQ(a.collisions[k].steps, b.collisions[k].steps) << k;
         EXPECT_EQ(a.collisions[k].energy_change_erg, b.collisions[k].energy_change_erg) << k;
+        EXPECT_EQ(a.collisions[k].contact_travel_cm, b.collisions[k].contact_travel_cm) << k;
+        // From first contact to rest the projectile moves, but by less than
+        // the size of the aggregate it sticks to.
+        EXPECT_GT(a.collisions[k].contact_travel_cm, 0.0) << k;
+        EXPECT_LT(a.collisions[k].contact_travel_cm, 6 * 2e-5) << k;
     }
     ASSERT_TRUE(a.trajectory.at(1).state.has_value());
     // With another time step: the next collision draws what the stored one drew.

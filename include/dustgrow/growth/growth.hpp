@@ -44,6 +44,11 @@ struct CollisionRecord {
     /// started beyond the paper's start, and the time that stretch would take.
     double approach_skipped_cm = 0.0;
     double approach_skipped_s = 0.0;
+    /// How far the projectile's centre moved, in the system's centre-of-mass
+    /// frame, from its first contact to the end of the accepted run (0 for
+    /// sticking; NaN in files written before it was recorded): an observable
+    /// of the paired single collisions (accuracy.md).
+    double contact_travel_cm = 0.0;
     /// E_low at the end of the accepted run minus at its start (physics.md §6.3;
     /// ≤ 0 in the continuous model).
     double energy_change_erg = 0.0;
