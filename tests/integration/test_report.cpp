@@ -11,10 +11,15 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
 
 namespace {
 
@@ -79,32 +84,66 @@ TEST_F(CampaignReport, WritesEveryFigureWithTheSummaryAsItsData) {
     }
 }
 
-// A partial campaign: a larger manifest on the same archive, stopped before
-// its first new task (a 3000-monomer sticking relaxation) can finish.
-TEST_F(CampaignReport, PartialCampaignsShowWhatIsDone) {
+// A partial campaign with a failed task: a larger manifest on a copy of the
+// archive (retries = 0) adds two 3000-monomer sticking tasks, which take far
+// longer than this test waits. The first run is killed (kill -9) while the
+// first of them runs, before its first checkpoint: on the next run that task
+// is failed (a job death before any checkpoint, more often than retries).
+// That run stops after 2 s with the other one unfinished.
+TEST_F(CampaignReport, PartialCampaignsWithFailuresShowWhatIsDone) {
     const std::string partial = *dir_ + "/partial";
     fs::create_directories(partial);
     for (const char* suffix : {"", ".ledger"}) {
         fs::copy_file(tiny_archive + suffix, partial + "/tiny.h5" + suffix);
     }
     std::string bigger = tiny_manifest();
+    bigger.replace(bigger.find("seed = 5\n"), 9, "seed = 5\nretries = 0\n");
     bigger.insert(bigger.find("[metrics]"), "[[extra]]\nmethod = [\"sticking\"]\n"
                                             "distribution = [\"constant\"]\n"
-                                            "n_monomers = [3000]\nreplicas = 1\n");
+                                            "n_monomers = [3000]\nreplicas = 2\n");
     write(partial + "/bigger.toml", bigger);
-    const auto run = run_dustgrow_bounded("campaign run " + partial + "/bigger.toml --archive " +
-                                          partial + "/tiny.h5 --stop-after 2");
-    ASSERT_EQ(run.status, 3) << run.out; // stopped, resumable
-    const dustgrow::CampaignArchive a = dustgrow::read_campaign_archive(partial + "/tiny.h5");
-    ASSERT_EQ(a.header.tasks_total, 13u);
-    ASSERT_EQ(a.tasks.size(), 12u);
-    const auto r = run_dustgrow_bounded("campaign report " + partial + "/tiny.h5 --out " + partial +
+    const std::string archive = partial + "/tiny.h5";
+    const std::string run = std::string(DUSTGROW_EXECUTABLE) + " campaign run " + partial +
+                            "/bigger.toml --archive " + archive + " --checkpoint-s 100000";
+    const pid_t pid = fork();
+    if (pid == 0) {
+        setpgid(0, 0);
+        const std::string line = "exec " + run + " >" + partial + "/first.log 2>&1";
+        execl("/bin/sh", "sh", "-c", line.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    setpgid(pid, pid);
+    // Wait (with a watchdog) until a task is in flight, then kill the job.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    bool running = false;
+    while (!running && std::chrono::steady_clock::now() < deadline) {
+        const auto status = run_dustgrow("campaign status --json " + archive);
+        running = status.out.find("\"tasks_running\": 1") != std::string::npos;
+        if (!running) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+    }
+    ::kill(-pid, SIGKILL);
+    dustgrow::testing::wait_for_exit(pid, 60);
+    ASSERT_TRUE(running) << dustgrow::testing::read_file(partial + "/first.log");
+    const auto second = run_bounded(run + " --stop-after 2");
+    ASSERT_EQ(second.status, 3) << second.out; // stopped, resumable
+    const dustgrow::CampaignArchive a = dustgrow::read_campaign_archive(archive);
+    ASSERT_EQ(a.header.tasks_total, 14u);
+    ASSERT_EQ(a.tasks.size(), 13u); // 12 done, 1 failed, 1 not finished
+    std::size_t failed = 0;
+    for (const auto& t : a.tasks) {
+        failed += t.result.failed ? 1 : 0;
+    }
+    ASSERT_EQ(failed, 1u);
+    const auto r = run_dustgrow_bounded("campaign report " + archive + " --out " + partial +
                                         "/report --frames-tasks 2");
     ASSERT_EQ(r.status, 0) << r.out;
-    check(partial + "/tiny.h5", partial + "/report", "--expect-failed 0 --expect-trajectory");
+    check(archive, partial + "/report", "--expect-failed 1 --expect-trajectory");
     const std::string page = dustgrow::testing::read_file(partial + "/report/index.html");
-    EXPECT_NE(page.find("of 13 tasks"), std::string::npos);
+    EXPECT_NE(page.find("of 14 tasks"), std::string::npos);
     EXPECT_NE(page.find("a partial campaign"), std::string::npos);
+    EXPECT_NE(page.find("Failed tasks"), std::string::npos);
 }
 
 TEST_F(CampaignReport, FailedTasksAreListedWithTheirReasons) {
