@@ -151,6 +151,25 @@ def panels(nrows, ncols, figsize, legend=True):
     return fig, axes, legend_ax
 
 
+def blank_unused(axes, used):
+    """Switches off the panels after the first `used` (a grid filled row by row)."""
+    flat = [ax for row in axes for ax in row]
+    for ax in flat[used:]:
+        ax.axis("off")
+
+
+def temperature_shade(dist, t, temps):
+    """The distribution's colour, lighter for colder temperatures of `temps`
+    (the hottest at full colour); a temperature not in `temps` (sticking)
+    gets the full colour."""
+    from matplotlib.colors import to_rgb
+    base = to_rgb(COLOURS[dist])
+    if t not in temps:
+        return base
+    w = 0.45 + 0.55 * (temps.index(t) / max(1, len(temps) - 1))
+    return tuple(1 - w * (1 - c) for c in base)
+
+
 def put_legend(legend_ax, handles, labels, ncol):
     if handles:
         legend_ax.legend(handles, labels, loc="center", ncol=ncol, fontsize=8, frameon=False)
@@ -179,7 +198,6 @@ class Figures:
 def temperature_figures(figs, archive, metrics):
     """Per metric: mean ± SE against T, one panel per N, the two distributions
     side by side (offset in T), sequential sticking as a band."""
-    import matplotlib.pyplot as plt
     summary = archive["summary"]["groups"]
     ns = sorted({r["n_monomers"] for r in summary if r["method"] == "collision"})
     if not ns:
@@ -240,7 +258,6 @@ def temperature_figures(figs, archive, metrics):
 
 def overview_figure(figs, archive, metrics, n):
     """All metrics against T for one N (the README's figure)."""
-    import matplotlib.pyplot as plt
     summary = archive["summary"]["groups"]
     cols = 4
     rows_ = math.ceil(len(metrics) / cols)
@@ -280,8 +297,7 @@ def overview_figure(figs, archive, metrics, n):
         if i // cols == rows_ - 1:
             ax.set_xlabel("T (K)", fontsize=9)
         ax.grid(alpha=0.3)
-    for j in range(len(metrics), rows_ * cols):
-        axes[j // cols][j % cols].axis("off")
+    blank_unused(axes, len(metrics))
     handles, labels = axes[0][0].get_legend_handles_labels()
     if handles:
         put_legend(legend_ax, handles, labels, 4)
@@ -292,7 +308,6 @@ def overview_figure(figs, archive, metrics, n):
 
 
 def sensitivity_figure(figs, archive, metrics):
-    import matplotlib.pyplot as plt
     slopes = [s for s in archive["summary"]["temperature_slopes"] if defined(s["slope"])]
     ns = sorted({s["n_monomers"] for s in slopes})
     if not ns:
@@ -328,7 +343,6 @@ def sensitivity_figure(figs, archive, metrics):
 
 
 def ratio_figure(figs, archive, metrics):
-    import matplotlib.pyplot as plt
     ratios = [r for r in archive["summary"]["ratios"]
               if r["method"] == "collision" and defined(r["ratio"])]
     if not ratios:
@@ -361,8 +375,7 @@ def ratio_figure(figs, archive, metrics):
         if i % cols == 0:
             ax.set_ylabel("constant / lognormal", fontsize=9)
         ax.grid(alpha=0.3)
-    for j in range(len(metrics), rows_ * cols):
-        axes[j // cols][j % cols].axis("off")
+    blank_unused(axes, len(metrics))
     handles, labels = axes[0][0].get_legend_handles_labels()
     if handles:
         put_legend(legend_ax, handles, labels, len(ns))
@@ -376,8 +389,6 @@ def ratio_figure(figs, archive, metrics):
 
 def size_figure(figs, archive, metrics):
     """Every metric against N: one line per (distribution, T), sticking beside."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import to_rgb
     summary = archive["summary"]["groups"]
     ns = sorted({r["n_monomers"] for r in summary})
     temps = sorted({r["temperature_K"] for r in summary if r["method"] == "collision"})
@@ -388,10 +399,8 @@ def size_figure(figs, archive, metrics):
     fig, axes, legend_ax = panels(rows_, cols, (13, 3.0 * rows_ + 1.1))
     data = []
 
-    def shade(dist, t):  # lighter for colder, the distribution's colour for the hottest
-        base = to_rgb(COLOURS[dist])
-        w = 0.45 + 0.55 * (temps.index(t) / max(1, len(temps) - 1))
-        return tuple(1 - w * (1 - c) for c in base)
+    def shade(dist, t):
+        return temperature_shade(dist, t, temps)
 
     for i, metric in enumerate(metrics):
         ax = axes[i // cols][i % cols]
@@ -427,8 +436,7 @@ def size_figure(figs, archive, metrics):
         if i // cols == rows_ - 1:
             ax.set_xlabel("monomers N", fontsize=9)
         ax.grid(alpha=0.3)
-    for j in range(len(metrics), rows_ * cols):
-        axes[j // cols][j % cols].axis("off")
+    blank_unused(axes, len(metrics))
     handles, labels = axes[0][0].get_legend_handles_labels()
     if handles:
         put_legend(legend_ax, handles, labels, min(6, len(handles)))
@@ -463,7 +471,6 @@ def choose_group(archive, spec):
 
 
 def replica_figure(figs, archive, metrics, group):
-    import matplotlib.pyplot as plt
     import numpy as np
     method, n, temp = group
     tasks = [t for t in archive["tasks"] if t["status"] == "complete" and
@@ -495,8 +502,7 @@ def replica_figure(figs, archive, metrics, group):
         ax.set_title(LABELS[metric], fontsize=9)
         ax.tick_params(axis="y", labelsize=8)
         ax.grid(alpha=0.3, axis="y")
-    for j in range(len(metrics), rows_ * cols):
-        axes[j // cols][j % cols].axis("off")
+    blank_unused(axes, len(metrics))
     where = f"{method}, N = {n}" + (f", T = {temp:g} K" if method == "collision" else "")
     fig.suptitle(f"Distribution over replicas: {where} (points: aggregates; bar: mean)",
                  fontsize=11)
@@ -566,7 +572,6 @@ def render(ax, positions, radii, rgb):
 
 
 def render_figures(figs, archive, metric):
-    import matplotlib.pyplot as plt
     from matplotlib.colors import to_rgb
     done = [t for t in archive["tasks"] if t["status"] == "complete"]
     keys = sorted({(t["method"], t["distribution"], t["n_monomers"]) for t in done})
@@ -646,19 +651,13 @@ def measure_frames(dustgrow, archive, metrics, limit):
 
 
 def growth_figure(figs, traces, metrics):
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import to_rgb
     temps = sorted({t["temperature_K"] for t in traces if t["method"] == "collision"})
     cols = 4
     rows_ = math.ceil(len(metrics) / cols)
     fig, axes, legend_ax = panels(rows_, cols, (13, 3.0 * rows_ + 0.9))
 
-    def shade(dist, t):  # sticking: the distribution's colour, dashed
-        base = to_rgb(COLOURS[dist])
-        if t not in temps:
-            return base
-        w = 0.45 + 0.55 * (temps.index(t) / max(1, len(temps) - 1))
-        return tuple(1 - w * (1 - c) for c in base)
+    def shade(dist, t):  # sticking (no temperature): the distribution's colour
+        return temperature_shade(dist, t, temps)
 
     def style(tr):
         return "--" if tr["method"] == "sticking" else "-"
@@ -681,8 +680,7 @@ def growth_figure(figs, traces, metrics):
         if i // cols == rows_ - 1:
             ax.set_xlabel("monomers so far", fontsize=9)
         ax.grid(alpha=0.3)
-    for j in range(len(metrics), rows_ * cols):
-        axes[j // cols][j % cols].axis("off")
+    blank_unused(axes, len(metrics))
     from matplotlib.lines import Line2D
     handles = []
     for dist in DISTRIBUTIONS:

@@ -38,14 +38,9 @@ inline std::string read_file(const std::string& path) {
     return text;
 }
 
-/// `dustgrow ARGUMENTS` through the shell (arguments are not quoted).
-inline Invocation run_dustgrow(const std::string& arguments) {
-    // One file per process and call: CTest runs tests in parallel.
-    static int calls = 0;
-    const std::string err_file = ::testing::TempDir() + "dustgrow_stderr_" +
-                                 std::to_string(getpid()) + "_" + std::to_string(calls++) + ".txt";
-    const std::string command =
-        std::string(DUSTGROW_EXECUTABLE) + " " + arguments + " 2>" + err_file;
+/// Runs a shell command line, capturing its standard output and exit status
+/// (-1 if a signal ended it).
+inline Invocation capture_output(const std::string& command) {
     Invocation r;
     FILE* pipe = popen(command.c_str(), "r");
     EXPECT_NE(pipe, nullptr);
@@ -56,6 +51,18 @@ inline Invocation run_dustgrow(const std::string& arguments) {
     }
     const int raw = pclose(pipe);
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    return r;
+}
+
+/// `dustgrow ARGUMENTS` through the shell (arguments are not quoted).
+inline Invocation run_dustgrow(const std::string& arguments) {
+    // One file per process and call: CTest runs tests in parallel.
+    static int calls = 0;
+    const std::string err_file = ::testing::TempDir() + "dustgrow_stderr_" +
+                                 std::to_string(getpid()) + "_" + std::to_string(calls++) + ".txt";
+    const std::string command =
+        std::string(DUSTGROW_EXECUTABLE) + " " + arguments + " 2>" + err_file;
+    Invocation r = capture_output(command);
     r.err = read_file(err_file);
     std::remove(err_file.c_str());
     return r;
@@ -67,16 +74,7 @@ inline Invocation run_dustgrow(const std::string& arguments) {
 inline Invocation run_bounded(const std::string& command, double timeout_s = 600.0) {
     const std::string line =
         "timeout -k 10 " + std::to_string(static_cast<int>(timeout_s)) + " " + command + " 2>&1";
-    Invocation r;
-    FILE* pipe = popen(line.c_str(), "r");
-    EXPECT_NE(pipe, nullptr);
-    std::array<char, 4096> buffer{};
-    std::size_t n;
-    while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) {
-        r.out.append(buffer.data(), n);
-    }
-    const int raw = pclose(pipe);
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    Invocation r = capture_output(line);
     r.err = r.out;
     return r;
 }
