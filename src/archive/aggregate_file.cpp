@@ -515,6 +515,9 @@ void write_growth_contents(const hdf5::File& f, const GrowthState& state,
     hdf5::set_attribute(f, "/state", "relax_energy_last_erg", watch.last_erg);
     hdf5::set_attribute(f, "/state", "relax_energy_rise_erg", watch.largest_rise_erg);
     hdf5::set_attribute(f, "/state", "relax_energy_window_rise_erg", watch.largest_window_rise_erg);
+    hdf5::set_attribute(f, "/state", "relax_energy_rounding_work_erg", watch.rounding_work_erg);
+    hdf5::set_attribute(f, "/state", "relax_energy_rounding_work_at_minimum_erg",
+                        watch.rounding_work_at_minimum_erg);
     hdf5::set_attribute(f, "/state", "relax_wall_s", state.relax_wall_s);
     hdf5::set_attribute(f, "/state", "relax_dt_retries",
                         static_cast<std::uint64_t>(state.relax_dt_retries));
@@ -642,6 +645,9 @@ GrowthState read_growth_contents(const hdf5::File& f) {
     watch.last_erg = optional_double("relax_energy_last_erg", watch.start_erg);
     watch.largest_rise_erg = optional_double("relax_energy_rise_erg", 0.0);
     watch.largest_window_rise_erg = optional_double("relax_energy_window_rise_erg", 0.0);
+    watch.rounding_work_erg = optional_double("relax_energy_rounding_work_erg", 0.0);
+    watch.rounding_work_at_minimum_erg =
+        optional_double("relax_energy_rounding_work_at_minimum_erg", 0.0);
     state.relax_wall_s = hdf5::get_double(f, "/state", "relax_wall_s");
     state.relax_dt_retries =
         static_cast<std::uint32_t>(hdf5::get_u64(f, "/state", "relax_dt_retries"));

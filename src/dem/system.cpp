@@ -82,14 +82,39 @@ void System::step() {
     half_kick();
     ParticleState& p = particles_;
     const std::size_t n = p.size();
+    drift_error_x_.resize(n);
+    drift_error_y_.resize(n);
+    drift_error_z_.resize(n);
+    // x += v Δt, and what rounding left out of the displacement: e = v Δt −
+    // (x_new − x), exact (Fast2Sum) while |x| ≥ |v Δt|. The kicks give the
+    // velocities the work ½(F_old + F_new)·v Δt; the positions moved by
+    // v Δt − e, so the step's rounding created ½(F_old + F_new)·e of energy.
+    double work_old = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
-        p.x[i] += dt_s_ * p.vx[i];
-        p.y[i] += dt_s_ * p.vy[i];
-        p.z[i] += dt_s_ * p.vz[i];
+        const double dx = dt_s_ * p.vx[i];
+        const double dy = dt_s_ * p.vy[i];
+        const double dz = dt_s_ * p.vz[i];
+        const double x = p.x[i] + dx;
+        const double y = p.y[i] + dy;
+        const double z = p.z[i] + dz;
+        drift_error_x_[i] = dx - (x - p.x[i]);
+        drift_error_y_[i] = dy - (y - p.y[i]);
+        drift_error_z_[i] = dz - (z - p.z[i]);
+        p.x[i] = x;
+        p.y[i] = y;
+        p.z[i] = z;
+        work_old +=
+            p.fx[i] * drift_error_x_[i] + p.fy[i] * drift_error_y_[i] + p.fz[i] * drift_error_z_[i];
     }
     force_loop_.compute(particles_, coefficients_, contacts_, scratch_contacts_,
                         HistoryStart::newly_touching);
     std::swap(contacts_, scratch_contacts_);
+    double work_new = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        work_new +=
+            p.fx[i] * drift_error_x_[i] + p.fy[i] * drift_error_y_[i] + p.fz[i] * drift_error_z_[i];
+    }
+    drift_rounding_work_erg_ = 0.5 * (work_old + work_new);
     half_kick();
     ++steps_;
 }

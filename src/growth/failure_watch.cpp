@@ -9,10 +9,30 @@
 
 namespace dustgrow {
 
-double energy_tolerance_erg(double binding_tolerance_erg, double term_magnitude_erg) {
-    // 64 units in the last place of the sum of the magnitudes E_low adds up.
+double energy_tolerance_erg(double binding_tolerance_erg, double term_magnitude_erg,
+                            double rounding_work_erg) {
+    // 64 units in the last place of the sum of the magnitudes E_low adds up,
+    // and what the integration's rounding can have created.
     constexpr double rounding = 64.0 * 0x1p-52;
-    return std::max(binding_tolerance_erg, rounding * term_magnitude_erg);
+    return std::max(binding_tolerance_erg, rounding * term_magnitude_erg + rounding_work_erg);
+}
+
+double kick_rounding_bound_erg(const ParticleState& p) {
+    const std::size_t n = p.size();
+    const double* vx = p.vx.data();
+    const double* vy = p.vy.data();
+    const double* vz = p.vz.data();
+    const double* wx = p.wx.data();
+    const double* wy = p.wy.data();
+    const double* wz = p.wz.data();
+    const double* m = p.mass_g.data();
+    const double* inertia = p.inertia_g_cm2.data();
+    double kinetic = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        kinetic += m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) +
+                   inertia[i] * (wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]);
+    }
+    return 0x1p-52 * kinetic;
 }
 
 FailureWatch::FailureWatch(const System& system, const PhysicsParameters& physics,
@@ -31,6 +51,7 @@ FailureWatch::FailureWatch(const System& system, const PhysicsParameters& physic
 
 std::string FailureWatch::check(const System& system) {
     const ParticleState& p = system.particles();
+    energy_.rounding_work_erg += system.drift_rounding_work_erg() + kick_rounding_bound_erg(p);
     for (const Contact& c : system.contacts()) {
         const double overlap = p.radius_cm[c.a] + p.radius_cm[c.b] - c.distance_cm;
         if (!(overlap <= 0.5 * r_min_)) {
@@ -59,15 +80,19 @@ std::string FailureWatch::check_energy(const System& system) {
     energy_.largest_window_rise_erg =
         std::max(energy_.largest_window_rise_erg, energy - energy_.last_erg);
     energy_.last_erg = energy;
-    const double tolerance =
-        energy_tolerance_erg(binding_tolerance_erg_, breakdown.lower_bound_magnitude());
+    const double tolerance = energy_tolerance_erg(
+        binding_tolerance_erg_, breakdown.lower_bound_magnitude(),
+        std::max(0.0, energy_.rounding_work_erg - energy_.rounding_work_at_minimum_erg));
     // Without cohesion (A = 0) the rule has no energy scale and is off.
     if (binding_tolerance_erg_ > 0.0 && rise > tolerance) {
         return "E_low rose " + format_exact(rise) + " erg above its running minimum " +
                format_exact(energy_.minimum_erg) + " erg (E_low can only fall; tolerance " +
                format_exact(tolerance) + " erg)";
     }
-    energy_.minimum_erg = std::min(energy_.minimum_erg, energy);
+    if (energy < energy_.minimum_erg) {
+        energy_.minimum_erg = energy;
+        energy_.rounding_work_at_minimum_erg = energy_.rounding_work_erg;
+    }
     return {};
 }
 

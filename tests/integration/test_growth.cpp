@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -498,6 +499,50 @@ TEST(ModelRevision, NoEnergyCreepOverALognormalRelaxation) {
     }
     EXPECT_LT(extrapolated[0], tolerance);
     EXPECT_GT(extrapolated[1], tolerance);
+}
+
+// Issue 14, item 7: lognormal radii with σ = 3 (~1e-14 … 1e-8 cm), sticking
+// and a 1e-13 s relaxation, the six tasks of a campaign with seed 1. The
+// last failed for good (three halvings of dt, each creating more: "E_low rose
+// 6.8e-52 erg above its running minimum -4.6e-38 erg; tolerance 6.6e-52
+// erg"): its monomer of 7.5e-13 cm, placed on one of 7e-10 cm with an
+// overlap of ~1 ulp of its coordinate, is pushed by its spring while x += v Δt
+// rounds to no change. That is rounding of the integration, which the rule
+// now counts (W, FailureWatch); every task completes, and the rise the old
+// rule failed on is what W says rounding created.
+TEST(ModelRevision, ExtremeRadiiDoNotFailOnRounding) {
+    const std::uint64_t seeds[] = {6876241479410831394ull,  17448681356467297798ull,
+                                   4355135846245576022ull,  8970162533349399151ull,
+                                   14630795039733465759ull, 17780007396621594784ull};
+    for (const std::uint64_t seed : seeds) {
+        GrowthParameters p;
+        p.method = GrowthMethod::sticking;
+        p.distribution = RadiusDistribution::lognormal;
+        p.temperature_K = 1.0;
+        p.n_monomers = 6;
+        p.seed = seed;
+        p.physics.lognormal_sigma = 3.0;
+        p.physics.relax_time_s = 1e-13;
+        GrowthState state = start_growth(p);
+        ASSERT_NO_THROW(continue_growth(state, {})) << "seed " << seed;
+        const EnergyWatch& watch = state.relax_energy;
+        const auto [r_min, r_max] = state.particles.radius_range();
+        const double binding = 1e-3 * contact_binding_energy_erg(p.physics, r_min);
+        const double old_floor = std::max(binding, 64.0 * 0x1p-52 * std::abs(watch.minimum_erg));
+        std::printf("seed %llu: radii %.2e … %.2e cm, %u dt retries; largest rise of E_low "
+                    "%.3e erg, rounding of the integration W %.3e erg, 1e-3 |U(h_min)| %.3e "
+                    "erg, 64 ulp of E_low %.3e erg\n",
+                    static_cast<unsigned long long>(seed), r_min, r_max, state.relax_dt_retries,
+                    watch.largest_rise_erg, watch.rounding_work_erg, binding,
+                    64.0 * 0x1p-52 * std::abs(watch.minimum_erg));
+        EXPECT_EQ(state.phase, GrowthPhase::complete);
+        if (seed == seeds[5]) {
+            EXPECT_EQ(state.relax_dt_retries, 0u);
+            EXPECT_GT(watch.largest_rise_erg, 100.0 * old_floor);
+            EXPECT_NEAR(watch.largest_rise_erg, watch.rounding_work_erg,
+                        1e-3 * watch.rounding_work_erg);
+        }
+    }
 }
 
 /// The files of model revision 1 (tests/data/first-wave, written by the first

@@ -35,7 +35,7 @@ GrowthState small_state() {
     state.relax_steps_done = 12345;
     state.relax_wall_s = 1.25;
     state.relax_retried_steps = 777;
-    state.relax_energy = {-1.0e-11, -1.5e-11, -1.4e-11, 2.5e-17, 1.5e-17};
+    state.relax_energy = {-1.0e-11, -1.5e-11, -1.4e-11, 2.5e-17, 1.5e-17, 3.5e-23, 1.25e-23};
     for (CollisionRecord& r : state.collisions) {
         r.retried_steps = 1000 + r.index;
         r.discarded_steps = 2000 + r.index;
@@ -78,6 +78,8 @@ TEST(AggregateFile, RoundTripIsExact) {
     EXPECT_EQ(back.relax_energy.last_erg, -1.4e-11);
     EXPECT_EQ(back.relax_energy.largest_rise_erg, 2.5e-17);
     EXPECT_EQ(back.relax_energy.largest_window_rise_erg, 1.5e-17);
+    EXPECT_EQ(back.relax_energy.rounding_work_erg, 3.5e-23);
+    EXPECT_EQ(back.relax_energy.rounding_work_at_minimum_erg, 1.25e-23);
     ASSERT_EQ(back.collisions.size(), state.collisions.size());
     for (std::size_t k = 0; k < state.collisions.size(); ++k) {
         EXPECT_EQ(back.collisions[k].projectile_radius_cm,

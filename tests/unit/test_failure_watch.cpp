@@ -268,5 +268,63 @@ TEST(AccumulatedEnergyRule, ToleranceHasARoundingFloor) {
     EXPECT_GT(run.energy.largest_rise_erg, run.tolerance_erg);
 }
 
+// A monomer of 1e-12 cm touching one of 7e-10 cm (radii a lognormal σ = 3
+// draws; issue 14, item 7), overlapping by a few units in the last place of
+// its coordinate (~1e-25 cm) as a sticking placement leaves it. Its contact
+// spring pushes it out, but x += v Δt rounds to no change for thousands of
+// steps (v Δt < ½ ulp(x)) while the force keeps doing work on v: kinetic
+// energy from nothing, far above 64 ulp of E_low and above 1e-3 |U(h_min)|,
+// and a halved Δt creates as much (x stands still longer). The rule's floor
+// counts this rounding of the integration (W), so the run passes; W is what
+// was created.
+TEST(AccumulatedEnergyRule, ToleranceCountsTheRoundingOfTheIntegration) {
+    const PhysicsParameters physics = paper_profile();
+    const double big = 7.0e-10;
+    const double small = 1.0e-12;
+    const StiffnessAndStep springs = stiffness_and_step(physics, small, big, 1.0);
+    RestingScene scene;
+    scene.particles.add({}, {}, {}, big, physics.density_g_cm3);
+    const double touching = big + small;
+    const double overlap = 2.0 * (std::nextafter(touching, 1.0) - touching);
+    scene.particles.add({touching - overlap, 0, 0}, {}, {}, small, physics.density_g_cm3);
+    scene.coefficients = pair_coefficients(physics, springs);
+    scene.dt_s = springs.dt_s;
+    const std::uint64_t steps = 16 * FailureWatch::energy_window;
+    const WatchedRun run = watch(scene, physics, steps);
+    scene.dt_s = 0.5 * springs.dt_s;
+    const WatchedRun halved = watch(scene, physics, 2 * steps);
+
+    const System start(scene.particles, scene.coefficients, springs.dt_s);
+    const double old_floor =
+        energy_tolerance_erg(run.tolerance_erg, start.energy().lower_bound_magnitude());
+    const double work = run.energy.rounding_work_erg - run.energy.rounding_work_at_minimum_erg;
+    std::printf("radii 7e-10 and 1e-12 cm, overlap %.3e cm, %llu steps: largest rise of E_low "
+                "%.3e erg (at dt/2: %.3e erg); 1e-3 |U(h_min)| %.3e erg, 64 ulp of the terms "
+                "%.3e erg; rounding of the integration W %.3e erg\n",
+                overlap, static_cast<unsigned long long>(steps), run.energy.largest_rise_erg,
+                halved.energy.largest_rise_erg, run.tolerance_erg,
+                energy_tolerance_erg(0.0, start.energy().lower_bound_magnitude()), work);
+    EXPECT_TRUE(run.failure.empty()) << run.failure;
+    EXPECT_TRUE(halved.failure.empty()) << halved.failure;
+    EXPECT_EQ(run.steps, steps);
+    // The rule without W would have failed, at either step.
+    EXPECT_GT(run.energy.largest_rise_erg, 10.0 * old_floor);
+    EXPECT_GT(halved.energy.largest_rise_erg, 10.0 * old_floor);
+    // W is what rounding created: the rise, to rounding of its own.
+    EXPECT_NEAR(run.energy.largest_rise_erg, work, 1e-3 * work);
+}
+
+// W at the paper's radii: over a resting 45-monomer cluster's 2e5 steps it
+// stays far below 1e-3 |U(h_min)|, so it never changes a verdict there.
+TEST(AccumulatedEnergyRule, RoundingOfTheIntegrationIsNegligibleAtPaperRadii) {
+    const PhysicsParameters physics = paper_profile();
+    const WatchedRun run = watch(resting_cluster(physics), physics, 200000);
+    std::printf("45 monomers of 1e-5 cm, 2e5 steps: W %.3e erg, 1e-3 |U(h_min)| %.3e erg\n",
+                run.energy.rounding_work_erg, run.tolerance_erg);
+    EXPECT_TRUE(run.failure.empty()) << run.failure;
+    EXPECT_NE(run.energy.rounding_work_erg, 0.0);
+    EXPECT_LT(std::abs(run.energy.rounding_work_erg), 1e-5 * run.tolerance_erg);
+}
+
 } // namespace
 } // namespace dustgrow

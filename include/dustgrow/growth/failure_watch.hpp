@@ -10,7 +10,23 @@
 ///   ε = max(1e-3 |U(h_min)| of the smallest pair, 64 · 2⁻⁵² · Σ|terms of E_low|)
 /// is a failure (no energy rule without cohesion, A = 0: it has no scale
 /// there). The floor keeps ε above the rounding of E_low itself (with
-/// very unequal radii 1e-3 |U(h_min)| can fall below it). Judged against the
+/// very unequal radii 1e-3 |U(h_min)| can fall below it). It also counts the
+/// rounding of the integration: a position update x += v Δt moves x by v Δt
+/// only to within half a unit in the last place of x, and the force does the
+/// work F·v Δt on the kinetic energy whether or not x moved. A monomer of
+/// 1e-12 cm on one of 1e-9 cm sits in coordinates whose last place (~1e-25
+/// cm) exceeds its whole motion in a step: its contact spring accelerates it
+/// for thousands of steps while x stands still, and creates kinetic energy
+/// that no smaller Δt removes (a smaller Δt freezes x longer). W, the energy
+/// the integration's rounding created, adds up every step the positions'
+/// share exactly (System::drift_rounding_work_erg: ½(F_old + F_new)·e with e
+/// the displacement rounding left out, signed) and a bound on the kicks'
+/// share (2⁻⁵² Σ_i (m_i v_i² + I_i ω_i²): half an ulp of each velocity
+/// component per half kick). It is added to the floor:
+///   ε = max(1e-3 |U(h_min)|, 64 · 2⁻⁵² · Σ|terms| + max(0, W − W at the minimum)).
+/// At the paper's radii rounding errors of either sign cancel and W stays
+/// orders of magnitude below 1e-3 |U(h_min)|, so ε is the binding term there
+/// and no verdict changes. Judged against the
 /// whole run's minimum, a slow creep is caught as surely as a jump; the
 /// watch's state (EnergyWatch) is saved with every checkpoint of a run, so a
 /// resumed run judges exactly as an uninterrupted one.
@@ -34,6 +50,11 @@ struct EnergyWatch {
     /// The largest rise between two consecutive checks (the first wave's
     /// window rule judged this; kept as a diagnostic).
     double largest_window_rise_erg = 0.0;
+    /// W: the energy the integration's rounding created since launch (the
+    /// positions' share exact, the kicks' bounded; see above), and W when the
+    /// running minimum was last lowered.
+    double rounding_work_erg = 0.0;
+    double rounding_work_at_minimum_erg = 0.0;
 };
 
 class FailureWatch {
@@ -65,7 +86,13 @@ private:
     EnergyWatch energy_;
 };
 
-/// ε of the rule for a check whose E_low terms have these magnitudes.
-double energy_tolerance_erg(double binding_tolerance_erg, double term_magnitude_erg);
+/// ε of the rule for a check whose E_low terms have these magnitudes, with
+/// `rounding_work_erg` (W − W at the minimum) created by the integration's
+/// rounding since the running minimum.
+double energy_tolerance_erg(double binding_tolerance_erg, double term_magnitude_erg,
+                            double rounding_work_erg = 0.0);
+
+/// The kicks' share of W in one step, bounded: 2⁻⁵² Σ_i (m_i v_i² + I_i ω_i²).
+double kick_rounding_bound_erg(const ParticleState& particles);
 
 } // namespace dustgrow
