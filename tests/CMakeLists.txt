@@ -73,6 +73,15 @@ gtest_discover_tests(integration_report
     DISCOVERY_MODE PRE_TEST
     PROPERTIES LABELS integration FIXTURES_REQUIRED report_archive)
 
+# tools/paired-collisions (the per-collision knob test of accuracy.md) on a
+# cheap scene: pairing, power against a biased knob, resume (label
+# integration; Python with NumPy, SciPy and h5py: tools/install-deps).
+add_test(NAME PairedCollisions.PairsFlagsABiasedKnobAndResumes
+    COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/tools/test_paired_collisions.py"
+        "${PROJECT_BINARY_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/paired-collisions")
+set_tests_properties(PairedCollisions.PairsFlagsABiasedKnobAndResumes PROPERTIES
+    LABELS integration TIMEOUT 1200)
+
 # The campaign runner end to end, under mpirun (label mpi).
 if(DUSTGROW_HAVE_MPI)
     dustgrow_add_test(integration_campaign mpi integration/test_campaign.cpp)

@@ -1,0 +1,116 @@
+#!/usr/bin/python3
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""tools/paired-collisions on a cheap scene (targets of 4–7 monomers, 3 K,
+settle window 5e-5 s, reference f_dt = 0.01): the pairing really pairs (a knob
+at its reference value gives bit-identical observables), a biased knob (the
+early end rule at half a contact's binding energy, which cuts the settle
+window short) is rejected by Hotelling's T², a second run reuses every run,
+and the observables' geometry agrees with closed forms.
+
+    test_paired_collisions.py BUILD_DIR WORK_DIR
+"""
+import importlib.machinery
+import importlib.util
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+TOOL = os.path.join(ROOT, "tools", "paired-collisions")
+
+build, work = sys.argv[1:3]
+problems = []
+
+
+def check(condition, message):
+    if not condition:
+        problems.append(message)
+
+
+loader = importlib.machinery.SourceFileLoader("paired_collisions", TOOL)
+spec = importlib.util.spec_from_loader("paired_collisions", loader)
+pc = importlib.util.module_from_spec(spec)
+loader.exec_module(pc)
+
+# Closed forms. A rigid rotation and translation leaves no non-rigid
+# displacement; moving one point by s leaves at most s.
+rng = np.random.default_rng(1)
+points = rng.normal(size=(12, 3)) * 1e-5
+angle = 0.7
+rotation = np.array([[math.cos(angle), -math.sin(angle), 0], [math.sin(angle), math.cos(angle), 0],
+                     [0, 0, 1]])
+moved = points @ rotation.T + np.array([3e-5, -1e-5, 2e-5])
+check(pc.non_rigid_displacement(points, moved) < 1e-18,
+      f"rigid motion leaves {pc.non_rigid_displacement(points, moved)} cm")
+bent = moved.copy()
+bent[3] += np.array([0, 0, 2e-6])
+residual = pc.non_rigid_displacement(points, bent)
+check(1e-7 < residual <= 2e-6 * (1 + 1e-9), f"one point moved by 2e-6 cm: {residual}")
+# Two touching spheres: one contact; R_g of two equal spheres d apart is d/2.
+x = np.array([[0, 0, 0], [2e-5, 0, 0], [5e-5, 0, 0]])
+r = np.array([1e-5, 1e-5, 1e-5])
+c = pc.contacts(x, r)
+check(c.sum() == 2 and c[0, 1] and not c[1, 2], f"contacts {c}")
+check(abs(pc.gyration_radius(x[:2], r[:2]) - 1e-5) < 1e-20, "R_g of two spheres")
+# physics.md §6.3: 1e-3 |U(h_min)| = 1.47e-16 erg for r = 1e-5 cm.
+check(abs(1e-3 * pc.binding_energy(1e-5, 1e-5) / 1.47e-16 - 1) < 5e-3,
+      f"|U(h_min)| = {pc.binding_energy(1e-5, 1e-5)}")
+
+# The cheap scene.
+if os.path.exists(work):
+    shutil.rmtree(work)
+identity, biased = "dt-factor=0.01", "settle-energy-fraction=0.5"
+command = [TOOL, "--build", build, "--work", work, "--groups", "4-7:3:constant", "--pairs", "16",
+           "--knobs", f"{identity},{biased}", "--reference", "dt-factor=0.01",
+           "--settle-time-s", "5e-5", "--jobs", "2", "--json", os.path.join(work, "stats.json")]
+first = subprocess.run(command, capture_output=True, text=True, timeout=900)
+check(first.returncode == 0, f"first run: {first.returncode}: {first.stderr[-2000:]}")
+if first.returncode == 0:
+    pairs = json.load(open(os.path.join(work, "pairs.json")))
+    check(len(pairs) == 16, f"{len(pairs)} pairs, asked for 16")
+    for p in pairs:
+        ref, same = p["runs"]["reference"], p["runs"][identity]
+        for key in pc.OBSERVABLES + ["steps"]:
+            check(ref[key] == same[key],
+                  f"seed {p['seed']} frame {p['frame']}: {key} {ref[key]!r} != {same[key]!r}")
+    stats = json.load(open(os.path.join(work, "stats.json")))["n4-7_T3_constant"]
+    same, off = stats[identity], stats[biased]
+    for o in same["observables"]:
+        check(o["differing"] == 0, f"identity knob: {o['observable']} differs in "
+              f"{o['differing']} pairs")
+        if not o["rule_of_three"]:
+            check(o["b95"] == 0.0, f"identity knob: {o['observable']} b95 {o['b95']}")
+    check(same["rejected"] is False, f"identity knob rejected: {same}")
+    check(off["rejected"] is True, f"biased knob not rejected: p = {off['p_value']}")
+    check(off["steps_ratio"] < 1.0, f"the early end took {off['steps_ratio']} of the steps")
+    print(f"biased knob: T² {off['t2']:.3g}, p {off['p_value']:.3g}; identity knob: p "
+          f"{same['p_value']}")
+    # Every run observed and its file gone; only the sources stay.
+    observations = json.load(open(os.path.join(work, "observations.json")))
+    check(len(observations) == 16 * 3, f"{len(observations)} observations, want 48")
+    files = [os.path.join(d, f) for d, _, fs in os.walk(work) for f in fs if f.endswith(".h5")]
+    check(all(os.path.basename(f).startswith("source-") for f in files),
+          f"run files left: {[f for f in files if 'source-' not in f]}")
+    # A second run finds every run observed: nothing is grown again, the same report.
+    stamps = {f: os.stat(f).st_mtime_ns for f in files}
+    second = subprocess.run(command, capture_output=True, text=True, timeout=900)
+    check(second.returncode == 0, f"second run: {second.stderr[-2000:]}")
+    check(second.stdout == first.stdout, "the second run's report differs")
+    check(all(os.stat(f).st_mtime_ns == t for f, t in stamps.items()),
+          "the second run regrew sources")
+    check(not [f for d, _, fs in os.walk(work) for f in fs if f.endswith(".partial.h5")],
+          "partial runs left")
+# Bad input names the value.
+bad = subprocess.run([TOOL, "--build", build, "--work", work, "--groups", "7-4:3:constant"],
+                     capture_output=True, text=True, timeout=60)
+check(bad.returncode != 0 and "7-4:3:constant" in bad.stderr, f"bad group: {bad.stderr}")
+
+for p in problems:
+    print("FAIL:", p)
+sys.exit(1 if problems else 0)
