@@ -33,6 +33,9 @@ void System::update_kick_factors() {
     const double half_dt = 0.5 * dt_s_;
     kick_linear_.resize(n);
     kick_angular_.resize(n);
+    drift_error_x_.resize(n);
+    drift_error_y_.resize(n);
+    drift_error_z_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         kick_linear_[i] = half_dt / particles_.mass_g[i];
         kick_angular_[i] = half_dt / particles_.inertia_g_cm2[i];
@@ -82,14 +85,14 @@ void System::step() {
     half_kick();
     ParticleState& p = particles_;
     const std::size_t n = p.size();
-    drift_error_x_.resize(n);
-    drift_error_y_.resize(n);
-    drift_error_z_.resize(n);
     // x += v Δt, and what rounding left out of the displacement: e = v Δt −
     // (x_new − x), exact (Fast2Sum) while |x| ≥ |v Δt|. The kicks give the
     // velocities the work ½(F_old + F_new)·v Δt; the positions moved by
     // v Δt − e, so the step's rounding created ½(F_old + F_new)·e of energy.
+    // The kicks' own rounding, half an ulp of each velocity component per
+    // half kick, is bounded by 2⁻⁵² Σ (m v² + I ω²) at the half-step values.
     double work_old = 0.0;
+    double kinetic = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         const double dx = dt_s_ * p.vx[i];
         const double dy = dt_s_ * p.vy[i];
@@ -105,6 +108,8 @@ void System::step() {
         p.z[i] = z;
         work_old +=
             p.fx[i] * drift_error_x_[i] + p.fy[i] * drift_error_y_[i] + p.fz[i] * drift_error_z_[i];
+        kinetic += p.mass_g[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
+                   p.inertia_g_cm2[i] * (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
     }
     force_loop_.compute(particles_, coefficients_, contacts_, scratch_contacts_,
                         HistoryStart::newly_touching);
@@ -114,7 +119,7 @@ void System::step() {
         work_new +=
             p.fx[i] * drift_error_x_[i] + p.fy[i] * drift_error_y_[i] + p.fz[i] * drift_error_z_[i];
     }
-    drift_rounding_work_erg_ = 0.5 * (work_old + work_new);
+    rounding_work_erg_ = 0.5 * (work_old + work_new) + 0x1p-52 * kinetic;
     half_kick();
     ++steps_;
 }

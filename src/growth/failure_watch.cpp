@@ -17,24 +17,6 @@ double energy_tolerance_erg(double binding_tolerance_erg, double term_magnitude_
     return std::max(binding_tolerance_erg, rounding * term_magnitude_erg + rounding_work_erg);
 }
 
-double kick_rounding_bound_erg(const ParticleState& p) {
-    const std::size_t n = p.size();
-    const double* vx = p.vx.data();
-    const double* vy = p.vy.data();
-    const double* vz = p.vz.data();
-    const double* wx = p.wx.data();
-    const double* wy = p.wy.data();
-    const double* wz = p.wz.data();
-    const double* m = p.mass_g.data();
-    const double* inertia = p.inertia_g_cm2.data();
-    double kinetic = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-        kinetic += m[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) +
-                   inertia[i] * (wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]);
-    }
-    return 0x1p-52 * kinetic;
-}
-
 FailureWatch::FailureWatch(const System& system, const PhysicsParameters& physics,
                            std::optional<EnergyWatch> resume)
     : r_min_(system.particles().radius_range().first)
@@ -51,7 +33,7 @@ FailureWatch::FailureWatch(const System& system, const PhysicsParameters& physic
 
 std::string FailureWatch::check(const System& system) {
     const ParticleState& p = system.particles();
-    energy_.rounding_work_erg += system.drift_rounding_work_erg() + kick_rounding_bound_erg(p);
+    energy_.rounding_work_erg += system.rounding_work_erg();
     for (const Contact& c : system.contacts()) {
         const double overlap = p.radius_cm[c.a] + p.radius_cm[c.b] - c.distance_cm;
         if (!(overlap <= 0.5 * r_min_)) {

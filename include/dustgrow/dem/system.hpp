@@ -75,14 +75,15 @@ public:
     /// One velocity-Verlet step.
     void step();
 
-    /// The energy the last step's rounding of the positions created: the
-    /// kicks give the velocities the work F·v Δt, but x += v Δt rounds the
-    /// displacement to the last place of x (for a monomer of 1e-12 cm on one
-    /// of 1e-9 cm v Δt can stay below it for thousands of steps while its
-    /// contact spring pushes it). ½(F_old + F_new)·e summed over monomers,
-    /// e the displacement rounding left out (exact); signed. The energy rule
+    /// The energy the last step's rounding created. The positions' share
+    /// exactly: the kicks give the velocities the work F·v Δt, but x += v Δt
+    /// rounds the displacement to the last place of x (for a monomer of
+    /// 1e-12 cm on one of 1e-9 cm v Δt can stay below it for thousands of
+    /// steps while its contact spring pushes it): ½(F_old + F_new)·e summed
+    /// over monomers, e the displacement rounding left out, signed. Plus a
+    /// bound on the kicks' share, 2⁻⁵² Σ (m v² + I ω²). The energy rule
     /// counts it (physics.md §6.3, FailureWatch).
-    double drift_rounding_work_erg() const noexcept { return drift_rounding_work_erg_; }
+    double rounding_work_erg() const noexcept { return rounding_work_erg_; }
 
     EnergyBreakdown energy() const;
     Vec3 linear_momentum() const;
@@ -105,7 +106,7 @@ private:
     AlignedVector kick_linear_;
     AlignedVector kick_angular_;
     AlignedVector drift_error_x_, drift_error_y_, drift_error_z_;
-    double drift_rounding_work_erg_ = 0.0;
+    double rounding_work_erg_ = 0.0;
     std::uint64_t steps_ = 0;
     bool prepared_ = false;
 };

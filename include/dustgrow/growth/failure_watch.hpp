@@ -19,7 +19,7 @@
 /// for thousands of steps while x stands still, and creates kinetic energy
 /// that no smaller Δt removes (a smaller Δt freezes x longer). W, the energy
 /// the integration's rounding created, adds up every step the positions'
-/// share exactly (System::drift_rounding_work_erg: ½(F_old + F_new)·e with e
+/// share exactly (System::rounding_work_erg: ½(F_old + F_new)·e with e
 /// the displacement rounding left out, signed) and a bound on the kicks'
 /// share (2⁻⁵² Σ_i (m_i v_i² + I_i ω_i²): half an ulp of each velocity
 /// component per half kick). It is added to the floor:
@@ -91,8 +91,5 @@ private:
 /// rounding since the running minimum.
 double energy_tolerance_erg(double binding_tolerance_erg, double term_magnitude_erg,
                             double rounding_work_erg = 0.0);
-
-/// The kicks' share of W in one step, bounded: 2⁻⁵² Σ_i (m_i v_i² + I_i ω_i²).
-double kick_rounding_bound_erg(const ParticleState& particles);
 
 } // namespace dustgrow
