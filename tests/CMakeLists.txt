@@ -82,6 +82,14 @@ add_test(NAME PairedCollisions.PairsFlagsABiasedKnobAndResumes
 set_tests_properties(PairedCollisions.PairsFlagsABiasedKnobAndResumes PROPERTIES
     LABELS integration TIMEOUT 1200)
 
+# tools/bench-profiles --work: a benchmark growth continued over sittings is
+# the growth grown in one go; a different binary is refused (label integration).
+add_test(NAME BenchProfiles.WorkFolderResumesBitIdentically
+    COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/tools/test_bench_profiles.py"
+        "${PROJECT_BINARY_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/bench-profiles")
+set_tests_properties(BenchProfiles.WorkFolderResumesBitIdentically PROPERTIES
+    LABELS integration TIMEOUT 900)
+
 # The campaign runner end to end, under mpirun (label mpi).
 if(DUSTGROW_HAVE_MPI)
     dustgrow_add_test(integration_campaign mpi integration/test_campaign.cpp)
