@@ -4,7 +4,7 @@
 stopped after 2 collisions, one at a wall-time limit of 0.5 s, whatever it had
 reached by then, one to the end) is the growth grown in one go, bit for bit
 (steps of every collision, final positions); the growth found complete is only
-read; a different binary under the same build name is refused.
+read; a build of other sources under the same build name is refused.
 
     test_bench_profiles.py BUILD_DIR WORK_DIR
 """
@@ -74,14 +74,21 @@ check(os.path.getmtime(grown) == before, "a complete growth was written again")
 check(f"| {N} | 3 | constant | fast | this | {N - 2} |" in table,
       f"the table's row does not show {N - 2} collisions:\n{table}")
 
+# The same binary, but built (so the tool must take it) from a source tree
+# whose src/ differs: a git repository of its own.
 other = os.path.join(work, "other")
+os.makedirs(os.path.join(other, "build", "src"))
 os.makedirs(os.path.join(other, "src"))
-shutil.copy(os.path.join(build, "src", "dustgrow"), os.path.join(other, "src", "dustgrow"))
-with open(os.path.join(other, "src", "dustgrow"), "ab") as f:
-    f.write(b"\0")
-refused = bench(build_dir=other, expect=1)
+shutil.copy(os.path.join(build, "src", "dustgrow"), os.path.join(other, "build", "src"))
+with open(os.path.join(other, "src", "changed.cpp"), "w") as f:
+    f.write("// another code\n")
+git = ["git", "-C", other, "-c", "user.name=t", "-c", "user.email=t@t"]
+subprocess.run(git + ["init", "-q"], check=True)
+subprocess.run(git + ["add", "src"], check=True)
+subprocess.run(git + ["commit", "-qm", "other"], check=True)
+refused = bench(build_dir=os.path.join(other, "build"), expect=1)
 check("would mix two codes" in refused.stderr,
-      f"a different binary was not refused by name:\n{refused.stderr}")
+      f"a build of other sources was not refused by name:\n{refused.stderr}")
 
 for p in problems:
     print("FAIL:", p)
