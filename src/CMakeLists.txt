@@ -37,9 +37,10 @@ add_library(dustgrow_growth STATIC
     growth/sampling.cpp
     growth/settling.cpp
     growth/approach.cpp
+    growth/rigid_approach.cpp
     growth/failure_watch.cpp
     growth/growth.cpp)
-target_link_libraries(dustgrow_growth PUBLIC dustgrow_dem)
+target_link_libraries(dustgrow_growth PUBLIC dustgrow_dem PRIVATE Eigen3::Eigen)
 
 # Metrics depend on core only (plus Eigen, Qhull and CGAL's header-only
 # Min_sphere_of_spheres_d, each confined to its translation unit).

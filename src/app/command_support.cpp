@@ -28,6 +28,7 @@ const std::map<std::string, std::string>& physics_option_names() {
         {"stable_time_s", "--stable-time-s"},
         {"vdw_cutoff_radii", "--vdw-cutoff-radii"},
         {"approach_tolerance", "--approach-tolerance"},
+        {"rigid_approach_radii", "--rigid-approach-radii"},
         {"profile", "--profile"},
         {"hysteresis", "--hysteresis"},
         {"friction", "--friction"},
@@ -71,6 +72,12 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
     cmd.add_option("--approach-tolerance", p.approach_tolerance,
                    "accuracy knob: start the projectile where the target's pull reaches this "
                    "fraction of v^2/r0 (energy-conserving speed); 0 = off, the paper")
+        ->capture_default_str();
+    cmd.add_option("--rigid-approach-radii", p.rigid_approach_radii,
+                   "accuracy knob: until the projectile comes within this surface gap (in units "
+                   "of the larger radius) of a target monomer, move the target rigidly and the "
+                   "projectile in its far field, on the far field's own step; 0 = off, the "
+                   "paper; else [0.5, 1000]")
         ->capture_default_str();
     cmd.add_option_function<std::string>(
            "--hysteresis", [&p](const std::string& text) { p.hysteresis = parse_hysteresis(text); },

@@ -187,11 +187,12 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
     {
         const PhysicsParameters& k = state.parameters.physics;
         spdlog::info("profile {}: dt_factor {}, settle_energy_fraction {}, min_contact_time_s {}, "
-                     "stable_time_s {}, vdw_cutoff_radii {}, approach_tolerance {}; model revision "
-                     "{}, {} hysteresis, {} friction",
+                     "stable_time_s {}, vdw_cutoff_radii {}, approach_tolerance {}, "
+                     "rigid_approach_radii {}; model revision {}, {} hysteresis, {} friction",
                      profile_name(k), k.dt_factor, k.settle_energy_fraction, k.min_contact_time_s,
-                     k.stable_time_s, k.vdw_cutoff_radii, k.approach_tolerance, k.model_revision,
-                     to_string(k.hysteresis), to_string(k.friction));
+                     k.stable_time_s, k.vdw_cutoff_radii, k.approach_tolerance,
+                     k.rigid_approach_radii, k.model_revision, to_string(k.hysteresis),
+                     to_string(k.friction));
     }
     RunProvenance provenance;
     provenance.threads = o.threads;
@@ -304,11 +305,13 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
     std::uint64_t steps = 0;
     std::uint64_t retried = 0;
     std::uint64_t discarded = 0;
+    std::uint64_t far_steps = 0;
     double collision_wall = 0.0;
     for (const CollisionRecord& r : state.collisions) {
         steps += r.steps;
         retried += r.retried_steps;
         discarded += r.discarded_steps;
+        far_steps += r.rigid_approach_steps;
         collision_wall += r.wall_s;
     }
     const std::uint64_t every_step = steps + retried + discarded;
@@ -326,6 +329,11 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
                 100.0 * static_cast<double>(retried) / std::max<double>(1.0, steps),
                 100.0 * static_cast<double>(discarded) / std::max<double>(1.0, steps),
                 collision_wall > 0 ? static_cast<double>(every_step) / collision_wall : 0.0);
+    if (far_steps > 0) {
+        std::printf("  rigid approach: %.4g far-field steps per collision on average (one pass "
+                    "over the target's monomers each; not in the steps above)\n",
+                    static_cast<double>(far_steps) / collisions);
+    }
     const std::uint64_t relax_every_step = state.relax_steps_done + state.relax_retried_steps;
     std::printf("  relaxation: %llu steps (%llu more redone after dt halvings), %.3g s, %.3g "
                 "steps/s, %.1f %% of the wall time\n",

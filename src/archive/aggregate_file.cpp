@@ -6,6 +6,7 @@
 
 #include "dustgrow/config.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -121,6 +122,7 @@ void write_parameters(const hdf5::File& f, const GrowthParameters& p) {
     hdf5::set_attribute(f, g, "stable_time_s", x.stable_time_s);
     hdf5::set_attribute(f, g, "vdw_cutoff_radii", x.vdw_cutoff_radii);
     hdf5::set_attribute(f, g, "approach_tolerance", x.approach_tolerance);
+    hdf5::set_attribute(f, g, "rigid_approach_radii", x.rigid_approach_radii);
     hdf5::set_attribute(f, g, "hysteresis", std::string(to_string(x.hysteresis)));
     hdf5::set_attribute(f, g, "friction", std::string(to_string(x.friction)));
     hdf5::set_attribute(f, g, "model_revision", static_cast<std::uint64_t>(x.model_revision));
@@ -164,6 +166,9 @@ GrowthParameters read_parameters(const hdf5::File& f) {
     }
     if (hdf5::has_attribute(f, g, "approach_tolerance")) {
         x.approach_tolerance = hdf5::get_double(f, g, "approach_tolerance");
+    }
+    if (hdf5::has_attribute(f, g, "rigid_approach_radii")) {
+        x.rigid_approach_radii = hdf5::get_double(f, g, "rigid_approach_radii");
     }
     // Files of the first wave have neither: model revision 1, whose spring
     // switch was the literal one.
@@ -232,6 +237,18 @@ void write_collisions(const hdf5::File& f, const std::vector<CollisionRecord>& r
     hdf5::write_doubles(f, g + "/approach_skipped_s",
                         column(rows, &CollisionRecord::approach_skipped_s), {n}, "s",
                         "short approach: the time the skipped stretch would have taken");
+    // The rigid approach's columns, where it ran (absent: it did not).
+    if (std::any_of(rows.begin(), rows.end(),
+                    [](const CollisionRecord& r) { return r.rigid_approach_steps > 0; })) {
+        hdf5::write_u64(f, g + "/rigid_approach_steps",
+                        column(rows, &CollisionRecord::rigid_approach_steps),
+                        "rigid approach: its far-field steps in every run of the collision (each "
+                        "one pass over the target's monomers; not in steps)");
+        hdf5::write_doubles(f, g + "/rigid_approach_s",
+                            column(rows, &CollisionRecord::rigid_approach_s), {n}, "s",
+                            "rigid approach: the simulated time it covered in the accepted run "
+                            "(part of time_to_first_contact_s)");
+    }
     hdf5::write_doubles(f, g + "/contact_travel_cm",
                         column(rows, &CollisionRecord::contact_travel_cm), {n}, "cm",
                         "how far the projectile's centre moved from its first contact to the end "
@@ -302,6 +319,8 @@ std::vector<CollisionRecord> read_collisions(const hdf5::File& f) {
     const auto discarded = optional_u64("discarded_steps");
     const auto rise = optional_doubles("energy_rise_erg");
     const auto window_rise = optional_doubles("energy_window_rise_erg");
+    const auto rigid_steps = optional_u64("rigid_approach_steps");
+    const auto rigid_s = optional_doubles("rigid_approach_s");
     const bool short_approach = hdf5::exists(f, g + "/approach_skipped_s");
     const auto skipped_cm =
         short_approach ? doubles("approach_skipped_cm") : std::vector<double>(n, 0.0);
@@ -332,6 +351,8 @@ std::vector<CollisionRecord> read_collisions(const hdf5::File& f) {
         r.time_to_first_contact_s = contact[k];
         r.approach_skipped_cm = skipped_cm[k];
         r.approach_skipped_s = skipped_s[k];
+        r.rigid_approach_steps = rigid_steps[k];
+        r.rigid_approach_s = rigid_s[k];
         r.energy_change_erg = energy[k];
         r.wall_s = wall[k];
     }

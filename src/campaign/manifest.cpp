@@ -50,6 +50,7 @@ constexpr PhysicsField physics_fields[] = {
     {"stable_time_s", &PhysicsParameters::stable_time_s},
     {"vdw_cutoff_radii", &PhysicsParameters::vdw_cutoff_radii},
     {"approach_tolerance", &PhysicsParameters::approach_tolerance},
+    {"rigid_approach_radii", &PhysicsParameters::rigid_approach_radii},
 };
 
 constexpr std::string_view top_level_tables[] = {"campaign", "physics", "grid",

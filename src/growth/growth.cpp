@@ -3,6 +3,7 @@
 
 #include "dustgrow/growth/approach.hpp"
 #include "dustgrow/growth/failure_watch.hpp"
+#include "dustgrow/growth/rigid_approach.hpp"
 #include "dustgrow/growth/settling.hpp"
 
 #include "dustgrow/core/error.hpp"
@@ -127,6 +128,8 @@ struct CollisionRun {
     double dt_s = 0.0;
     std::uint64_t steps = 0; ///< steps taken, whatever the end
     std::uint64_t first_contact_step = 0;
+    std::uint64_t rigid_steps = 0;  ///< the rigid approach's far-field steps
+    double rigid_time_s = 0.0;      ///< and the simulated time they covered
     double contact_travel_cm = 0.0; ///< the projectile's, first contact to the end (COM frame)
     double energy_change_erg = 0.0;
     double energy_rise_erg = 0.0;
@@ -135,7 +138,8 @@ struct CollisionRun {
     ContactList contacts;
 };
 
-/// Integrates one placed collision: the approach (not counted), then
+/// Integrates one placed collision: the approach (not counted; with the
+/// rigid approach on, its far part on the far field's step), then
 /// settle_time_s after the projectile's first contact (§6.2.6).
 CollisionRun run_collision(std::uint32_t index, ParticleState particles, const ContactList& history,
                            const PhysicsParameters& physics, double speed_cm_s, double dt_divisor,
@@ -145,6 +149,25 @@ CollisionRun run_collision(std::uint32_t index, ParticleState particles, const C
     StiffnessAndStep springs =
         stiffness_and_step(physics, r_min, r_max, reference_speed_cm_s(speed_cm_s));
     const double dt = springs.dt_s / dt_divisor;
+    CollisionRun run;
+    run.dt_s = dt;
+    if (physics.rigid_approach_radii > 0.0) {
+        const RigidApproach rigid =
+            rigid_approach(particles, physics,
+                           {physics.rigid_approach_radii, dt, miss_distance_cm, approach_limit_s},
+                           [&] { return stop_requested(control); });
+        run.rigid_steps = rigid.steps;
+        run.rigid_time_s = rigid.time_s;
+        if (rigid.end == RigidApproachEnd::stopped) {
+            run.end = RunEnd::stopped;
+            return run;
+        }
+        if (rigid.end == RigidApproachEnd::missed) {
+            run.end = RunEnd::missed;
+            return run;
+        }
+        approach_limit_s -= rigid.time_s;
+    }
     const std::string what = "collision " + std::to_string(index);
     const std::uint64_t planned =
         steps_within_bound(what, approach_limit_s + physics.settle_time_s, dt, control.max_steps);
@@ -163,8 +186,6 @@ CollisionRun run_collision(std::uint32_t index, ParticleState particles, const C
     const auto settle_steps = static_cast<std::uint64_t>(std::ceil(physics.settle_time_s / dt));
     const auto approach_steps = static_cast<std::uint64_t>(std::ceil(approach_limit_s / dt));
 
-    CollisionRun run;
-    run.dt_s = dt;
     bool touched = false;
     Vec3 at_contact; // the projectile relative to the system's centre of mass
     const auto relative_position = [&] {
@@ -304,6 +325,7 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                 run = run_collision(index, particles, state.contacts, physics, speed, dt_divisor,
                                     miss_distance, approach_limit, control, announce);
                 announce = false;
+                record.rigid_approach_steps += run.rigid_steps;
                 if (run.end != RunEnd::failed) {
                     break;
                 }
@@ -353,7 +375,9 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
         }
         zero_centre_of_mass_velocity(run.particles);
         record.steps = run.steps;
-        record.time_to_first_contact_s = static_cast<double>(run.first_contact_step) * run.dt_s;
+        record.time_to_first_contact_s =
+            run.rigid_time_s + static_cast<double>(run.first_contact_step) * run.dt_s;
+        record.rigid_approach_s = run.rigid_time_s;
         record.contact_travel_cm = run.contact_travel_cm;
         record.energy_change_erg = run.energy_change_erg;
         record.energy_rise_erg = run.energy_rise_erg;

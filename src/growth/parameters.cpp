@@ -90,6 +90,9 @@ std::string parameter_text(const GrowthParameters& p, bool with_model) {
     if (f.approach_tolerance != 0.0) {
         line("approach_tolerance", format_exact(f.approach_tolerance));
     }
+    if (f.rigid_approach_radii != 0.0) {
+        line("rigid_approach_radii", format_exact(f.rigid_approach_radii));
+    }
     // The model lines, last: revision 1 (files of the first wave) has none, so
     // those files keep their identity and the draws of every revision are
     // keyed alike.

@@ -84,6 +84,11 @@ void validate(const PhysicsParameters& p) {
         throw InputError("approach_tolerance", format_exact(p.approach_tolerance),
                          "[0, 1) (0 = off)");
     }
+    if (!(p.rigid_approach_radii == 0.0 ||
+          (p.rigid_approach_radii >= 0.5 && p.rigid_approach_radii <= 1000.0))) {
+        throw InputError("rigid_approach_radii", format_exact(p.rigid_approach_radii),
+                         "0 (off) or [0.5, 1000]");
+    }
     require_switch("hysteresis", p.hysteresis);
     require_switch("friction", p.friction);
     if (p.model_revision < 1 || p.model_revision > current_model_revision) {

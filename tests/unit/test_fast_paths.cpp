@@ -422,6 +422,12 @@ TEST(Profiles, KnobsAreValidatedWithTheirRange) {
     EXPECT_THROW(validate(p), InputError);
     p.approach_tolerance = 1e-3;
     validate(p);
+    for (const double bad : {-1.0, 0.3, 2000.0, std::nan("")}) {
+        p.rigid_approach_radii = bad;
+        EXPECT_THROW(validate(p), InputError) << bad;
+    }
+    p.rigid_approach_radii = 2.0;
+    validate(p);
 }
 
 // The knobs change the task identity (a fast result is never mistaken for a
@@ -439,6 +445,12 @@ TEST(Profiles, KnobsChangeTheIdentityButNotTheDraws) {
     EXPECT_EQ(draw_identity(paper), task_identity(first_wave));
     EXPECT_EQ(canonical_text(paper).find("vdw_cutoff_radii"), std::string::npos);
     EXPECT_NE(canonical_text(fast).find("vdw_cutoff_radii = 3"), std::string::npos);
+    GrowthParameters rigid = paper;
+    rigid.physics.rigid_approach_radii = 2.0;
+    EXPECT_NE(task_identity(paper), task_identity(rigid));
+    EXPECT_EQ(draw_identity(paper), draw_identity(rigid));
+    EXPECT_EQ(canonical_text(paper).find("rigid_approach_radii"), std::string::npos);
+    EXPECT_NE(canonical_text(rigid).find("rigid_approach_radii = 2"), std::string::npos);
     GrowthParameters other_model = paper;
     other_model.physics.hamaker_erg *= 2.0;
     EXPECT_NE(draw_identity(other_model), draw_identity(paper));

@@ -44,6 +44,12 @@ struct CollisionRecord {
     /// started beyond the paper's start, and the time that stretch would take.
     double approach_skipped_cm = 0.0;
     double approach_skipped_s = 0.0;
+    /// The rigid approach (0 when off): its far-field steps, in every run of
+    /// the collision (accepted, retried, discarded; each costs one pass over
+    /// the target's monomers, not over its pairs), and the simulated time it
+    /// covered in the accepted run (part of time_to_first_contact_s).
+    std::uint64_t rigid_approach_steps = 0;
+    double rigid_approach_s = 0.0;
     /// How far the projectile's centre moved, in the system's centre-of-mass
     /// frame, from its first contact to the end of the accepted run (0 for
     /// sticking; NaN in files written before it was recorded): an observable

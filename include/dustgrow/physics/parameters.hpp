@@ -50,6 +50,12 @@ struct PhysicsParameters {
     // acceleration of approach_tolerance × v²/r₀, with the speed that pull
     // would have given it. 0 = off (the full approach is stepped).
     double approach_tolerance = 0.0;
+    // Fast-path knob: the rigid approach (growth/rigid_approach.hpp). Until
+    // the projectile comes within rigid_approach_radii × the larger radius
+    // (surface gap) of some target monomer, the target moves as a rigid body
+    // and the projectile in its van der Waals far field, on a step set by
+    // that far field. 0 = off (the whole system is stepped throughout).
+    double rigid_approach_radii = 0.0;
     /// The loading switch of the contact spring (§3.2): clamped in every
     /// profile; `literal` to measure what the clamp changes.
     Hysteresis hysteresis = Hysteresis::clamped;
@@ -92,6 +98,7 @@ inline constexpr AccuracyKnob accuracy_knobs[] = {
     {"stable_time_s", &PhysicsParameters::stable_time_s},
     {"vdw_cutoff_radii", &PhysicsParameters::vdw_cutoff_radii},
     {"approach_tolerance", &PhysicsParameters::approach_tolerance},
+    {"rigid_approach_radii", &PhysicsParameters::rigid_approach_radii},
 };
 
 /// Throws InputError naming the text and the allowed values ("paper", "fast").
