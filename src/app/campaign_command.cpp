@@ -625,7 +625,8 @@ std::string result_difference(const ArchivedTask& x, const ArchivedTask& y) {
     }
     if (a.collisions != b.collisions || a.misses != b.misses || a.ejections != b.ejections ||
         a.dt_retries != b.dt_retries || a.steps != b.steps || a.retried_steps != b.retried_steps ||
-        a.discarded_steps != b.discarded_steps) {
+        a.discarded_steps != b.discarded_steps ||
+        a.rigid_approach_steps != b.rigid_approach_steps) {
         return "growth statistics";
     }
     if (a.metrics.size() != b.metrics.size()) {

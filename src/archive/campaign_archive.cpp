@@ -52,6 +52,9 @@ void write_task(const hdf5::File& f, const ArchivedTask& t) {
     hdf5::set_attribute(f, g, "steps", r.steps);
     hdf5::set_attribute(f, g, "retried_steps", r.retried_steps);
     hdf5::set_attribute(f, g, "discarded_steps", r.discarded_steps);
+    if (r.rigid_approach_steps > 0) { // the rigid approach ran
+        hdf5::set_attribute(f, g, "rigid_approach_steps", r.rigid_approach_steps);
+    }
     hdf5::set_attribute(f, g, "growth_wall_s", r.growth_wall_s);
     hdf5::set_attribute(f, g, "metrics_wall_s", r.metrics_wall_s);
     hdf5::set_attribute(f, g, "stalls", static_cast<std::uint64_t>(r.stalls));
@@ -259,6 +262,9 @@ CampaignArchive read_campaign_archive(const std::string& path) {
         if (hdf5::has_attribute(f, g, "retried_steps")) { // absent in first-wave archives
             r.retried_steps = hdf5::get_u64(f, g, "retried_steps");
             r.discarded_steps = hdf5::get_u64(f, g, "discarded_steps");
+        }
+        if (hdf5::has_attribute(f, g, "rigid_approach_steps")) {
+            r.rigid_approach_steps = hdf5::get_u64(f, g, "rigid_approach_steps");
         }
         r.growth_wall_s = hdf5::get_double(f, g, "growth_wall_s");
         r.metrics_wall_s = hdf5::get_double(f, g, "metrics_wall_s");

@@ -61,6 +61,9 @@ void encode(ByteWriter& out, const TaskResult& r) {
     }
     out.u64(r.retried_steps);
     out.u64(r.discarded_steps);
+    // Appended after the second format's first records: absent (the record
+    // ends before it) means 0, and older code reading a newer record ignores it.
+    out.u64(r.rigid_approach_steps);
 }
 
 TaskResult decode_task_result(ByteReader& in, RecordFormat format) {
@@ -99,6 +102,9 @@ TaskResult decode_task_result(ByteReader& in, RecordFormat format) {
     if (format == RecordFormat::current) {
         r.retried_steps = in.u64();
         r.discarded_steps = in.u64();
+        if (!in.at_end()) {
+            r.rigid_approach_steps = in.u64();
+        }
     }
     return r;
 }

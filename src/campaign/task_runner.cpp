@@ -36,6 +36,7 @@ TaskResult result_of(const Task& task, const GrowthState& state) {
         r.steps += c.steps;
         r.retried_steps += c.retried_steps;
         r.discarded_steps += c.discarded_steps;
+        r.rigid_approach_steps += c.rigid_approach_steps;
         r.growth_wall_s += c.wall_s;
     }
     r.retried_steps += state.relax_retried_steps;

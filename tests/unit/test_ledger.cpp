@@ -36,6 +36,7 @@ TaskRecord sample_record(std::uint64_t id) {
     r.steps = 123456789012ULL;
     r.retried_steps = 4567;
     r.discarded_steps = 890;
+    r.rigid_approach_steps = 77;
     r.growth_wall_s = 1.5;
     r.metrics_wall_s = 0.25;
     return t;
@@ -66,6 +67,7 @@ void expect_equal(const TaskRecord& a, const TaskRecord& b) {
     EXPECT_EQ(a.result.steps, b.result.steps);
     EXPECT_EQ(a.result.retried_steps, b.result.retried_steps);
     EXPECT_EQ(a.result.discarded_steps, b.result.discarded_steps);
+    EXPECT_EQ(a.result.rigid_approach_steps, b.result.rigid_approach_steps);
     EXPECT_EQ(a.result.growth_wall_s, b.result.growth_wall_s);
 }
 
@@ -76,11 +78,22 @@ TEST(Serialize, RecordRoundTripIsExact) {
     ByteReader in(out.bytes());
     expect_equal(decode_task_record(in), t);
     EXPECT_TRUE(in.at_end());
-    // Every truncation is detected.
+    // Every truncation is detected, but for the record without its last
+    // field (rigid_approach_steps, appended later): a record written before
+    // it existed, read with 0 there.
+    const std::size_t older = out.bytes().size() - sizeof(std::uint64_t);
     for (std::size_t cut = 0; cut < out.bytes().size(); cut += 7) {
+        if (cut == older) {
+            continue;
+        }
         ByteReader partial(std::string_view(out.bytes()).substr(0, cut));
         EXPECT_THROW(decode_task_record(partial), Error) << cut;
     }
+    ByteReader old_record(std::string_view(out.bytes()).substr(0, older));
+    TaskRecord expected = t;
+    expected.result.rigid_approach_steps = 0;
+    expect_equal(decode_task_record(old_record), expected);
+    EXPECT_TRUE(old_record.at_end());
 }
 
 TEST(Ledger, ReplaysWhatWasRecorded) {

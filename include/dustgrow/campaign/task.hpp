@@ -108,6 +108,9 @@ struct TaskResult {
     /// discarded_steps is every step the task cost.
     std::uint64_t retried_steps = 0;
     std::uint64_t discarded_steps = 0;
+    /// The rigid approach's far-field steps (0 when off; one pass over the
+    /// target's monomers each, not in the counts above).
+    std::uint64_t rigid_approach_steps = 0;
     // Run facts (not functions of the task; excluded from comparisons).
     double growth_wall_s = 0.0; ///< summed over every run of the task
     double metrics_wall_s = 0.0;
