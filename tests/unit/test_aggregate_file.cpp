@@ -41,6 +41,8 @@ GrowthState small_state() {
         r.discarded_steps = 2000 + r.index;
         r.energy_rise_erg = 1e-18 * r.index;
         r.energy_window_rise_erg = 0.5e-18 * r.index;
+        r.rigid_approach_steps = r.index == 2 ? 0 : 300 + r.index;
+        r.rigid_approach_s = 1e-6 * r.index;
     }
     return state;
 }
@@ -91,6 +93,9 @@ TEST(AggregateFile, RoundTripIsExact) {
         EXPECT_EQ(back.collisions[k].energy_rise_erg, state.collisions[k].energy_rise_erg);
         EXPECT_EQ(back.collisions[k].energy_window_rise_erg,
                   state.collisions[k].energy_window_rise_erg);
+        EXPECT_EQ(back.collisions[k].rigid_approach_steps,
+                  state.collisions[k].rigid_approach_steps);
+        EXPECT_EQ(back.collisions[k].rigid_approach_s, state.collisions[k].rigid_approach_s);
         EXPECT_EQ(back.collisions[k].index, k + 1);
     }
     EXPECT_EQ(back.relax_steps_done, 12345u);
