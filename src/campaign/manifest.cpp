@@ -752,6 +752,11 @@ Manifest parse_archived_manifest(std::string_view text, std::string_view source,
 std::string campaign_physics_text(const Manifest& manifest) {
     std::string out = "profile = " + manifest.profile + "\n";
     for (const PhysicsField& f : physics_fields) {
+        // Knobs added after campaign archives existed appear only when on, so
+        // that those archives (whose text has no such line) still resume.
+        if (f.name == "rigid_approach_radii" && manifest.physics.*f.member == 0.0) {
+            continue;
+        }
         out.append(f.name).append(" = ").append(format_exact(manifest.physics.*f.member));
         out += '\n';
     }

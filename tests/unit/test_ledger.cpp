@@ -5,6 +5,7 @@
 
 #include "dustgrow/archive/campaign_archive.hpp"
 #include "dustgrow/campaign/ledger.hpp"
+#include "dustgrow/campaign/manifest.hpp"
 #include "dustgrow/campaign/serialize.hpp"
 
 #include <gtest/gtest.h>
@@ -224,6 +225,30 @@ TEST(CampaignArchive, LargeSummaryAndTrajectoryRoundTrip) {
     EXPECT_EQ(a.tasks[0].result.trajectory[1].positions_cm,
               record.result.trajectory[1].positions_cm);
     EXPECT_EQ(a.header.physics_text, "p\n");
+}
+
+} // namespace
+} // namespace dustgrow::campaign
+
+namespace dustgrow::campaign {
+namespace {
+
+// The committed N = 30 reproduction campaign (docs/results) was made before
+// later knobs (the rigid approach) existed: its stored manifest must still
+// give the physics text it stores, or `campaign run` would refuse to resume it.
+TEST(CampaignArchive, TheCommittedCampaignStillResumesWithThisCode) {
+    const std::string path = std::string(DUSTGROW_SOURCE_DIR) + "/docs/results/paper-n30.h5";
+    const CampaignArchive archive = read_campaign_archive(path);
+    const Manifest manifest =
+        parse_manifest(archive.header.manifest_text, archive.header.manifest_source);
+    // What the runner compares (runner.cpp, campaign_identity_text).
+    EXPECT_EQ(campaign_physics_text(manifest) + "campaign_seed = " + std::to_string(manifest.seed) +
+                  "\n",
+              archive.header.physics_text);
+    // A knob switched on does enter it.
+    Manifest rigid = manifest;
+    rigid.physics.rigid_approach_radii = 2.0;
+    EXPECT_NE(campaign_physics_text(rigid).find("rigid_approach_radii = 2\n"), std::string::npos);
 }
 
 } // namespace
