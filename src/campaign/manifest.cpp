@@ -25,10 +25,13 @@ namespace {
 
 constexpr std::string_view embedded_source = "(embedded demo manifest)";
 
-/// A [physics] key and the field it sets.
+/// A [physics] key and the field it sets. A knob added after campaign
+/// archives existed enters the physics text only when on (`only_when_on`),
+/// so that those archives, whose text has no such line, still resume.
 struct PhysicsField {
     std::string_view name;
     double PhysicsParameters::*member;
+    bool only_when_on = false;
 };
 /// Every field of PhysicsParameters, in struct order.
 constexpr PhysicsField physics_fields[] = {
@@ -50,7 +53,7 @@ constexpr PhysicsField physics_fields[] = {
     {"stable_time_s", &PhysicsParameters::stable_time_s},
     {"vdw_cutoff_radii", &PhysicsParameters::vdw_cutoff_radii},
     {"approach_tolerance", &PhysicsParameters::approach_tolerance},
-    {"rigid_approach_radii", &PhysicsParameters::rigid_approach_radii},
+    {"rigid_approach_radii", &PhysicsParameters::rigid_approach_radii, true},
 };
 
 constexpr std::string_view top_level_tables[] = {"campaign", "physics", "grid",
@@ -752,9 +755,7 @@ Manifest parse_archived_manifest(std::string_view text, std::string_view source,
 std::string campaign_physics_text(const Manifest& manifest) {
     std::string out = "profile = " + manifest.profile + "\n";
     for (const PhysicsField& f : physics_fields) {
-        // Knobs added after campaign archives existed appear only when on, so
-        // that those archives (whose text has no such line) still resume.
-        if (f.name == "rigid_approach_radii" && manifest.physics.*f.member == 0.0) {
+        if (f.only_when_on && manifest.physics.*f.member == 0.0) {
             continue;
         }
         out.append(f.name).append(" = ").append(format_exact(manifest.physics.*f.member));
