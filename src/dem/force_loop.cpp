@@ -12,6 +12,9 @@
 #if DUSTGROW_HAVE_OPENMP
 #include <omp.h>
 #endif
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 namespace dustgrow {
 
@@ -184,25 +187,33 @@ void contact_row(std::size_t count, double xi, double yi, double zi, double ri,
 }
 
 /// near_pair_forces() over a batch of near pairs (a[k], b[k]) of the state,
-/// with their previous distances; results as structure of arrays. Indexed
-/// loads and elementwise work only, so it vectorises (with gathers), and every
-/// lane rounds as the scalar kernel does.
+/// with their previous distances and constants; results as structure of
+/// arrays. Indexed loads and elementwise work only, so it vectorises (with
+/// gathers), and every lane rounds as the scalar kernel does.
 template <class Terms>
 [[gnu::flatten, gnu::noinline]] void
 evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint32_t* ib,
-                    const double* previous, const ParticleState& state, ForceLoop::NearColumns& out,
+                    const double* previous, const ForceLoop::ConstantColumns& constants,
+                    const ParticleState& state, ForceLoop::NearColumns& out,
                     const PairCoefficients& c) {
+    using Constant = ForceLoop::ConstantColumn;
     const double* x = state.x.data();
     const double* y = state.y.data();
     const double* z = state.z.data();
-    const double* r = state.radius_cm.data();
-    const double* m = state.mass_g.data();
     const double* vx = state.vx.data();
     const double* vy = state.vy.data();
     const double* vz = state.vz.data();
     const double* wx = state.wx.data();
     const double* wy = state.wy.data();
     const double* wz = state.wz.data();
+    const double* k_radius_sum = constants[Constant::pair_radius_sum].data();
+    const double* k_reduced_mass = constants[Constant::pair_reduced_mass].data();
+    const double* k_inverse_sum = constants[Constant::pair_inverse_sum].data();
+    const double* k_lever_a = constants[Constant::pair_lever_a].data();
+    const double* k_lever_b = constants[Constant::pair_lever_b].data();
+    const double* k_couple_lever = constants[Constant::pair_couple_lever].data();
+    const double* k_inverse_inertias = constants[Constant::pair_inverse_inertias].data();
+    const double* k_held = constants[Constant::pair_held].data();
     double* ofx = out[Column::force_x].data();
     double* ofy = out[Column::force_y].data();
     double* ofz = out[Column::force_z].data();
@@ -220,11 +231,14 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
     for (std::size_t k = 0; k < count; ++k) {
         const std::uint32_t i = ia[k];
         const std::uint32_t j = ib[k];
-        const MonomerKinematics a{{}, {vx[i], vy[i], vz[i]}, {wx[i], wy[i], wz[i]}, r[i], m[i]};
-        const MonomerKinematics b{{}, {vx[j], vy[j], vz[j]}, {wx[j], wy[j], wz[j]}, r[j], m[j]};
+        const NearPairConstants pair{k_radius_sum[k],       k_reduced_mass[k], k_inverse_sum[k],
+                                     k_lever_a[k],          k_lever_b[k],      k_couple_lever[k],
+                                     k_inverse_inertias[k], k_held[k]};
+        const MonomerMotion a{{vx[i], vy[i], vz[i]}, {wx[i], wy[i], wz[i]}};
+        const MonomerMotion b{{vx[j], vy[j], vz[j]}, {wx[j], wy[j], wz[j]}};
         const Vec3 separation{x[j] - x[i], y[j] - y[i], z[j] - z[i]};
-        const PairForces f =
-            near_pair_forces<Terms>(a, b, separation, norm_squared(separation), previous[k], c);
+        const PairForces f = near_pair_forces<Terms>(pair, a, b, separation,
+                                                     norm_squared(separation), previous[k], c);
         ofx[k] = f.force_on_a_dyn.x;
         ofy[k] = f.force_on_a_dyn.y;
         ofz[k] = f.force_on_a_dyn.z;
@@ -243,34 +257,26 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
 /// evaluate_near_pairs specialised to the terms this run has (a zero
 /// coefficient's term is compiled out, so the loop has no branches).
 void evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint32_t* ib,
-                         const double* previous, const ParticleState& state,
-                         ForceLoop::NearColumns& out, const PairCoefficients& c) {
+                         const double* previous, const ForceLoop::ConstantColumns& constants,
+                         const ParticleState& state, ForceLoop::NearColumns& out,
+                         const PairCoefficients& c) {
     const bool vdw = RuntimeTerms::vdw(c);
     const bool slide = RuntimeTerms::slide(c);
     const bool roll = RuntimeTerms::roll(c);
+    const auto run = [&](auto terms) {
+        evaluate_near_pairs<decltype(terms)>(count, ia, ib, previous, constants, state, out, c);
+    };
     if (vdw) {
         if (slide) {
-            roll ? evaluate_near_pairs<FixedTerms<true, true, true>>(count, ia, ib, previous, state,
-                                                                     out, c)
-                 : evaluate_near_pairs<FixedTerms<true, true, false>>(count, ia, ib, previous,
-                                                                      state, out, c);
+            roll ? run(FixedTerms<true, true, true>{}) : run(FixedTerms<true, true, false>{});
         } else {
-            roll ? evaluate_near_pairs<FixedTerms<true, false, true>>(count, ia, ib, previous,
-                                                                      state, out, c)
-                 : evaluate_near_pairs<FixedTerms<true, false, false>>(count, ia, ib, previous,
-                                                                       state, out, c);
+            roll ? run(FixedTerms<true, false, true>{}) : run(FixedTerms<true, false, false>{});
         }
     } else {
         if (slide) {
-            roll ? evaluate_near_pairs<FixedTerms<false, true, true>>(count, ia, ib, previous,
-                                                                      state, out, c)
-                 : evaluate_near_pairs<FixedTerms<false, true, false>>(count, ia, ib, previous,
-                                                                       state, out, c);
+            roll ? run(FixedTerms<false, true, true>{}) : run(FixedTerms<false, true, false>{});
         } else {
-            roll ? evaluate_near_pairs<FixedTerms<false, false, true>>(count, ia, ib, previous,
-                                                                       state, out, c)
-                 : evaluate_near_pairs<FixedTerms<false, false, false>>(count, ia, ib, previous,
-                                                                        state, out, c);
+            roll ? run(FixedTerms<false, false, true>{}) : run(FixedTerms<false, false, false>{});
         }
     }
 }
@@ -430,10 +436,21 @@ template <class Visit>
 inline void for_each_near(const double* __restrict near, std::size_t count, Visit&& visit) {
     std::size_t k = 0;
     for (; k + 8 <= count; k += 8) {
+#if defined(__AVX__)
+        // Four compares and one movemask per half: the sign tests of eight entries.
+        const __m256d zero = _mm256_setzero_pd();
+        unsigned mask =
+            static_cast<unsigned>(
+                _mm256_movemask_pd(_mm256_cmp_pd(_mm256_loadu_pd(near + k), zero, _CMP_LT_OQ))) |
+            static_cast<unsigned>(
+                _mm256_movemask_pd(_mm256_cmp_pd(_mm256_loadu_pd(near + k + 4), zero, _CMP_LT_OQ)))
+                << 4;
+#else
         unsigned mask = 0;
         for (unsigned l = 0; l < 8; ++l) {
             mask |= (near[k + l] < 0.0 ? 1u : 0u) << l;
         }
+#endif
         while (mask != 0) {
             visit(k + static_cast<std::size_t>(__builtin_ctz(mask)));
             mask &= mask - 1;
@@ -577,33 +594,73 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
         }
     }
 
-    // The touching pairs: their loading history (from the previous contact
-    // list, sorted, so one forward merge), then all of them with the one-pair
-    // kernel in one vectorised loop.
+    // The touching pairs: their loading history, their constants, then all
+    // of them with the one-pair kernel in one vectorised loop. The chunk
+    // keeps both from its last evaluation while it touches the same pairs.
     const std::size_t count = work.touching_count;
-    work.touching_previous.resize(count);
+    const bool same_pairs =
+        work.kept_valid && work.kept_a.size() == count &&
+        std::equal(work.kept_a.begin(), work.kept_a.end(), work.touching_a.begin()) &&
+        std::equal(work.kept_b.begin(), work.kept_b.end(), work.touching_b.begin());
+    if (start == HistoryStart::continued && same_pairs) {
+        // `previous` holds, for these pairs, the distances the last
+        // evaluation wrote into its output column: take that column as it is.
+        std::swap(work.touching_previous, work.touching_out[Column::distance]);
+    } else {
+        // From the previous contact list, sorted, so one forward merge.
+        work.touching_previous.resize(count);
+        auto cursor = std::lower_bound(previous.begin(), previous.end(), begin,
+                                       [](const Contact& x, std::size_t a) { return x.a < a; });
+        for (std::size_t t = 0; t < count; ++t) {
+            const std::uint32_t a = work.touching_a[t];
+            const std::uint32_t b = work.touching_b[t];
+            while (cursor != previous.end() && before(*cursor, a, b)) {
+                ++cursor;
+            }
+            double previous_distance = std::numeric_limits<double>::infinity();
+            if (start == HistoryStart::current_distance) {
+                // Setting up: every pair starts at rest in the switch (u = 0).
+                previous_distance = std::sqrt(norm_squared(state.position(b) - state.position(a)));
+            } else if (cursor != previous.end() && cursor->a == a && cursor->b == b) {
+                previous_distance = cursor->distance_cm;
+            }
+            work.touching_previous[t] = previous_distance;
+        }
+    }
     for (AlignedVector& column : work.touching_out) {
         column.resize(count);
     }
-    auto cursor = std::lower_bound(previous.begin(), previous.end(), begin,
-                                   [](const Contact& x, std::size_t a) { return x.a < a; });
-    for (std::size_t t = 0; t < count; ++t) {
-        const std::uint32_t a = work.touching_a[t];
-        const std::uint32_t b = work.touching_b[t];
-        while (cursor != previous.end() && before(*cursor, a, b)) {
-            ++cursor;
+    if (!same_pairs) {
+        // A pair entered or left contact (or radii, masses, A or h_min changed):
+        // the constants afresh.
+        ++work.kept_rebuilds;
+        work.kept_a.assign(work.touching_a.begin(),
+                           work.touching_a.begin() + static_cast<std::ptrdiff_t>(count));
+        work.kept_b.assign(work.touching_b.begin(),
+                           work.touching_b.begin() + static_cast<std::ptrdiff_t>(count));
+        for (AlignedVector& column : work.kept_constants) {
+            column.resize(count);
         }
-        double previous_distance = std::numeric_limits<double>::infinity();
-        if (start == HistoryStart::current_distance) {
-            // Setting up: every pair starts at rest in the switch (u = 0).
-            previous_distance = std::sqrt(norm_squared(state.position(b) - state.position(a)));
-        } else if (cursor != previous.end() && cursor->a == a && cursor->b == b) {
-            previous_distance = cursor->distance_cm;
+        ConstantColumns& k = work.kept_constants;
+        for (std::size_t t = 0; t < count; ++t) {
+            const std::uint32_t a = work.kept_a[t];
+            const std::uint32_t b = work.kept_b[t];
+            const NearPairConstants pair = near_pair_constants(
+                state.radius_cm[a], state.radius_cm[b], state.mass_g[a], state.mass_g[b], c);
+            k[ConstantColumn::pair_radius_sum][t] = pair.radius_sum_cm;
+            k[ConstantColumn::pair_reduced_mass][t] = pair.reduced_mass_g;
+            k[ConstantColumn::pair_inverse_sum][t] = pair.inverse_sum;
+            k[ConstantColumn::pair_lever_a][t] = pair.lever_a;
+            k[ConstantColumn::pair_lever_b][t] = pair.lever_b;
+            k[ConstantColumn::pair_couple_lever][t] = pair.couple_lever;
+            k[ConstantColumn::pair_inverse_inertias][t] = pair.inverse_inertias;
+            k[ConstantColumn::pair_held][t] = pair.held_dyn;
         }
-        work.touching_previous[t] = previous_distance;
+        work.kept_valid = true;
     }
     evaluate_near_pairs(count, work.touching_a.data(), work.touching_b.data(),
-                        work.touching_previous.data(), state, work.touching_out, c);
+                        work.touching_previous.data(), work.kept_constants, state,
+                        work.touching_out, c);
 }
 
 void ForceLoop::reduce_far_field(ParticleState& state, const PairCoefficients& c, std::size_t first,
@@ -645,6 +702,18 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
                          "(0, inf)");
     }
     plan(n);
+    // The kept contact constants hold for these radii, masses, A and h_min only.
+    if (kept_hamaker_ != c.hamaker_erg || kept_h_min_ != c.h_min_cm || kept_radius_.size() != n ||
+        !std::equal(kept_radius_.begin(), kept_radius_.end(), state.radius_cm.begin()) ||
+        !std::equal(kept_mass_.begin(), kept_mass_.end(), state.mass_g.begin())) {
+        for (ChunkWork& work : chunks_) {
+            work.kept_valid = false;
+        }
+        kept_radius_.assign(state.radius_cm.begin(), state.radius_cm.end());
+        kept_mass_.assign(state.mass_g.begin(), state.mass_g.end());
+        kept_hamaker_ = c.hamaker_erg;
+        kept_h_min_ = c.h_min_cm;
+    }
     bool uniform = n > 0;
     for (std::size_t i = 0; i < n; ++i) {
         const double ri = state.radius_cm[i];
@@ -699,39 +768,69 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
 
     // Phase 3, in chunk order: the touching pairs of each chunk, then its
     // held ones (so every monomer's sum has one fixed order).
-    next.clear();
+    std::size_t contacts = 0;
+    for (const ChunkWork& work : chunks_) {
+        contacts += work.touching_count;
+    }
+    next.resize(contacts);
+    Contact* contact = next.data();
+    double* __restrict fx = state.fx.data();
+    double* __restrict fy = state.fy.data();
+    double* __restrict fz = state.fz.data();
+    double* __restrict tx = state.tx.data();
+    double* __restrict ty = state.ty.data();
+    double* __restrict tz = state.tz.data();
     for (std::size_t chunk = 0; chunk < chunks; ++chunk) {
         const ChunkWork& work = chunks_[chunk];
-        const auto out = [&work](Column column) { return work.touching_out[column].data(); };
+        const std::uint32_t* __restrict ia = work.touching_a.data();
+        const std::uint32_t* __restrict ib = work.touching_b.data();
+        const NearColumns& out = work.touching_out;
+        const double* __restrict ofx = out[Column::force_x].data();
+        const double* __restrict ofy = out[Column::force_y].data();
+        const double* __restrict ofz = out[Column::force_z].data();
+        const double* __restrict oax = out[Column::torque_ax].data();
+        const double* __restrict oay = out[Column::torque_ay].data();
+        const double* __restrict oaz = out[Column::torque_az].data();
+        const double* __restrict obx = out[Column::torque_bx].data();
+        const double* __restrict oby = out[Column::torque_by].data();
+        const double* __restrict obz = out[Column::torque_bz].data();
+        const double* __restrict odist = out[Column::distance].data();
+        const double* __restrict oloading = out[Column::loading].data();
+        const double* __restrict oelastic = out[Column::elastic].data();
         const std::size_t count = work.touching_count;
         for (std::size_t t = 0; t < count; ++t) {
-            const std::uint32_t a = work.touching_a[t];
-            const std::uint32_t b = work.touching_b[t];
-            state.fx[a] += out(Column::force_x)[t];
-            state.fy[a] += out(Column::force_y)[t];
-            state.fz[a] += out(Column::force_z)[t];
-            state.fx[b] -= out(Column::force_x)[t];
-            state.fy[b] -= out(Column::force_y)[t];
-            state.fz[b] -= out(Column::force_z)[t];
-            state.tx[a] += out(Column::torque_ax)[t];
-            state.ty[a] += out(Column::torque_ay)[t];
-            state.tz[a] += out(Column::torque_az)[t];
-            state.tx[b] += out(Column::torque_bx)[t];
-            state.ty[b] += out(Column::torque_by)[t];
-            state.tz[b] += out(Column::torque_bz)[t];
-            next.push_back({a, b, out(Column::distance)[t], out(Column::loading)[t] != 0.0,
-                            out(Column::elastic)[t]});
+            const std::uint32_t a = ia[t];
+            const std::uint32_t b = ib[t];
+            fx[a] += ofx[t];
+            fy[a] += ofy[t];
+            fz[a] += ofz[t];
+            fx[b] -= ofx[t];
+            fy[b] -= ofy[t];
+            fz[b] -= ofz[t];
+            tx[a] += oax[t];
+            ty[a] += oay[t];
+            tz[a] += oaz[t];
+            tx[b] += obx[t];
+            ty[b] += oby[t];
+            tz[b] += obz[t];
+            contact[t] = {a, b, odist[t], oloading[t] != 0.0, oelastic[t]};
         }
+        contact += count;
+        const std::uint32_t* __restrict ha = work.held_a.data();
+        const std::uint32_t* __restrict hb = work.held_b.data();
+        const double* __restrict hx = work.held_x.data();
+        const double* __restrict hy = work.held_y.data();
+        const double* __restrict hz = work.held_z.data();
         const std::size_t held = work.held_count;
         for (std::size_t t = 0; t < held; ++t) {
-            const std::uint32_t a = work.held_a[t];
-            const std::uint32_t b = work.held_b[t];
-            state.fx[a] += work.held_x[t];
-            state.fy[a] += work.held_y[t];
-            state.fz[a] += work.held_z[t];
-            state.fx[b] -= work.held_x[t];
-            state.fy[b] -= work.held_y[t];
-            state.fz[b] -= work.held_z[t];
+            const std::uint32_t a = ha[t];
+            const std::uint32_t b = hb[t];
+            fx[a] += hx[t];
+            fy[a] += hy[t];
+            fz[a] += hz[t];
+            fx[b] -= hx[t];
+            fy[b] -= hy[t];
+            fz[b] -= hz[t];
         }
     }
 }

@@ -23,6 +23,7 @@ System::System(ParticleState particles, const PairCoefficients& coefficients, do
 void System::restore(ParticleState particles, ContactList contacts, std::uint64_t steps) {
     particles_ = std::move(particles);
     contacts_ = std::move(contacts);
+    contacts_from_loop_ = false;
     steps_ = steps;
     update_kick_factors();
     prepared_ = true;
@@ -60,6 +61,7 @@ void System::prepare() {
     force_loop_.compute(particles_, coefficients_, contacts_, scratch_contacts_,
                         HistoryStart::current_distance);
     std::swap(contacts_, scratch_contacts_);
+    contacts_from_loop_ = true;
     prepared_ = true;
 }
 
@@ -111,8 +113,11 @@ void System::step() {
         kinetic += p.mass_g[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
                    p.inertia_g_cm2[i] * (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
     }
+    // contacts_ is the force loop's own last list unless restore() gave it.
     force_loop_.compute(particles_, coefficients_, contacts_, scratch_contacts_,
-                        HistoryStart::newly_touching);
+                        contacts_from_loop_ ? HistoryStart::continued
+                                            : HistoryStart::newly_touching);
+    contacts_from_loop_ = true;
     std::swap(contacts_, scratch_contacts_);
     double work_new = 0.0;
     for (std::size_t i = 0; i < n; ++i) {

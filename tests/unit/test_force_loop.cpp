@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 
 #ifndef DUSTGROW_TEST_THREADS
 #define DUSTGROW_TEST_THREADS 1
@@ -169,6 +170,77 @@ TEST(ForceLoop, PairsEnteringAndLeavingContactAgreeWithTheReferenceEveryStep) {
         }
         EXPECT_GT(contact_changes, 300u) << (lognormal ? "lognormal" : "constant");
         EXPECT_GT(held_pairs_seen, 300u) << (lognormal ? "lognormal" : "constant");
+    }
+}
+
+// The loop keeps its touching pairs between evaluations, with their
+// constants and (HistoryStart::continued) their distances in place. A shaken
+// aggregate whose contacts stay put for stretches of evaluations and then
+// change (jumps, and a monomer's radius and mass changed midway): one loop
+// stepping on gives, at every evaluation, the bits of a new loop that rebuilds
+// everything from the previous contact list, for every cut-off path and
+// thread count.
+TEST(ForceLoop, KeptContactsGiveTheBitsOfAFullRebuildEveryEvaluation) {
+    for (const bool lognormal : {false, true}) {
+        for (const double cutoff : {0.0, 3.0}) {
+            for (const int threads : {1, many_threads}) {
+                const std::string name = std::string(lognormal ? "lognormal" : "constant") +
+                                         " cutoff " + std::to_string(cutoff) + " threads " +
+                                         std::to_string(threads);
+                ParticleState s = testing::random_cluster(40, 9, lognormal, 2e-2, 30.0);
+                PairCoefficients c = paper_coefficients(s, 30.0);
+                c.vdw_cutoff_radii = cutoff;
+                const double r0 = s.radius_cm[0];
+                RandomStream rng(6, 2, lognormal ? 1 : 0, threads);
+                ForceLoop kept(forced_parallel(threads));
+                ContactList kept_previous, kept_next;
+                ContactList fresh_previous, fresh_next;
+                std::uint64_t evaluations = 0;
+                for (int step = 0; step < 200; ++step) {
+                    // Still for stretches (tiny jitter: the same contacts), a jump every
+                    // 8th evaluation (contacts enter and leave).
+                    const double amplitude = step % 8 == 7 ? 0.08 * r0 : 1e-6 * r0;
+                    for (std::size_t i = 0; i < s.size(); ++i) {
+                        const Vec3 p = s.position(i) + testing::random_direction(rng) *
+                                                           (amplitude * rng.uniform01());
+                        s.x[i] = p.x;
+                        s.y[i] = p.y;
+                        s.z[i] = p.z;
+                    }
+                    if (step == 100) { // a monomer changes: the kept constants must go
+                        s.radius_cm[3] *= 1.25;
+                        s.mass_g[3] *= 1.25 * 1.25 * 1.25;
+                    }
+                    ParticleState fresh_state = s;
+                    kept.compute(s, c, kept_previous, kept_next,
+                                 step == 0 ? HistoryStart::current_distance
+                                           : HistoryStart::continued);
+                    ForceLoop fresh(forced_parallel(threads));
+                    fresh.compute(fresh_state, c, fresh_previous, fresh_next,
+                                  step == 0 ? HistoryStart::current_distance
+                                            : HistoryStart::newly_touching);
+                    ++evaluations;
+                    ASSERT_TRUE(testing::same_forces(s, fresh_state)) << name << " step " << step;
+                    ASSERT_EQ(kept_next.size(), fresh_next.size()) << name << " step " << step;
+                    for (std::size_t k = 0; k < kept_next.size(); ++k) {
+                        const Contact& x = kept_next[k];
+                        const Contact& y = fresh_next[k];
+                        ASSERT_TRUE(
+                            x.a == y.a && x.b == y.b && x.loading == y.loading &&
+                            std::memcmp(&x.distance_cm, &y.distance_cm, sizeof(double)) == 0 &&
+                            std::memcmp(&x.elastic_dyn, &y.elastic_dyn, sizeof(double)) == 0)
+                            << name << " step " << step << " contact " << k;
+                    }
+                    std::swap(kept_previous, kept_next);
+                    std::swap(fresh_previous, fresh_next);
+                }
+                // Both ways were taken: kept pairs reused, and rebuilt when they changed.
+                const std::uint64_t rebuilds = kept.contact_set_rebuilds();
+                const std::uint64_t chunk_evaluations = evaluations * kept.chunk_count();
+                EXPECT_GT(rebuilds, 25u) << name;
+                EXPECT_LT(rebuilds, chunk_evaluations / 2) << name;
+            }
+        }
     }
 }
 

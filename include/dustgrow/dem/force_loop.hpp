@@ -36,6 +36,12 @@ enum class HistoryStart {
     /// §6.2.5): every pair starts from its current distance, d_prev = d
     /// (u = 0), so the first evaluation is unloading (k_out) throughout.
     current_distance,
+    /// Stepping on: `previous` is exactly the list this loop's last compute()
+    /// gave (System's own stepping). As newly_touching, with the same bits, but a
+    /// chunk whose touching pairs are those of the last evaluation takes their
+    /// distances from where that evaluation left them instead of merging
+    /// `previous`.
+    continued,
 };
 
 /// Work decomposition of the force loop. Rows of the pair triangle are cut
@@ -129,6 +135,30 @@ public:
     };
     using NearColumns = std::array<AlignedVector, near_outputs>;
 
+    /// Columns of the touching pairs' constants (NearPairConstants, structure of arrays).
+    enum ConstantColumn : std::size_t {
+        pair_radius_sum,
+        pair_reduced_mass,
+        pair_inverse_sum,
+        pair_lever_a,
+        pair_lever_b,
+        pair_couple_lever,
+        pair_inverse_inertias,
+        pair_held,
+        pair_constant_columns
+    };
+    using ConstantColumns = std::array<AlignedVector, pair_constant_columns>;
+
+    /// Evaluations that found a chunk's touching pairs changed and so computed
+    /// their constants afresh, summed over chunks (for tests and benchmarks).
+    std::uint64_t contact_set_rebuilds() const noexcept {
+        std::uint64_t sum = 0;
+        for (const ChunkWork& work : chunks_) {
+            sum += work.kept_rebuilds;
+        }
+        return sum;
+    }
+
 private:
     /// What one chunk produces: far-field forces on rows bounds_[c] .. N−1
     /// (its rows' own sums and the reactions on later rows), and its near
@@ -150,6 +180,15 @@ private:
         std::uint64_t rows_whole = 0;    ///< cut-off rows as masked all-pairs rows so far
         AlignedVector touching_previous; ///< previous distance of each touching pair
         NearColumns touching_out;
+        /// The touching pairs kept from the last evaluation with their
+        /// constants (NearPairConstants of the pair's radii and masses): while
+        /// an evaluation finds the same pairs, the constants are not
+        /// evaluated again; a pair entering or leaving contact rebuilds them.
+        std::vector<std::uint32_t> kept_a;
+        std::vector<std::uint32_t> kept_b;
+        bool kept_valid = false;
+        std::uint64_t kept_rebuilds = 0;
+        ConstantColumns kept_constants;
     };
     /// Per-thread row scratch.
     struct Scratch {
@@ -211,6 +250,11 @@ private:
     std::vector<ChunkWork> chunks_;
     std::vector<Scratch> scratch_; ///< per thread
     AlignedVector radius_cubed_;
+    /// The radii, masses, A and h_min the kept constants were computed with:
+    /// any change drops every chunk's kept pairs.
+    AlignedVector kept_radius_, kept_mass_;
+    double kept_hamaker_ = 0.0;
+    double kept_h_min_ = 0.0;
     double uniform_held_dyn_ = 0.0; ///< F(h_min) when every radius is the same, else 0
     /// The cut-off distance² of every pair when every radius is the same, else 0.
     double uniform_cutoff_squared_ = 0.0;

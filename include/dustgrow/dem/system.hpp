@@ -103,6 +103,9 @@ private:
     ForceLoop force_loop_;
     ContactList contacts_;
     ContactList scratch_contacts_;
+    /// contacts_ is what force_loop_ last gave (so the next step continues
+    /// its history in place: HistoryStart::continued); false after restore().
+    bool contacts_from_loop_ = false;
     AlignedVector kick_linear_;
     AlignedVector kick_angular_;
     AlignedVector drift_error_x_, drift_error_y_, drift_error_z_;

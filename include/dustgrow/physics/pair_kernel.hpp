@@ -253,6 +253,51 @@ struct ContactForces {
     bool loading = false;     ///< the pair is approaching (d < d_prev)
 };
 
+/// What a near pair's forces take from the two monomers' radii and masses
+/// alone (and the run's coefficients): constant while the pair stays near,
+/// so a force loop may keep them between steps. near_pair_constants()
+/// evaluates them with the expressions the one-pair kernel uses, so forces
+/// from kept constants have the same bits.
+struct NearPairConstants {
+    double radius_sum_cm = 0.0;    ///< r_a + r_b
+    double reduced_mass_g = 0.0;   ///< μ_ab = m_a m_b/(m_a + m_b)
+    double inverse_sum = 0.0;      ///< 1/(r_a + r_b)
+    double lever_a = 0.0;          ///< s_a = lever_a (x_b − x_a): r_a/(r_a + r_b)
+    double lever_b = 0.0;          ///< s_b = lever_b (x_b − x_a): −r_b/(r_a + r_b)
+    double couple_lever = 0.0;     ///< ℓ/d = 2 r_a r_b/(r_a + r_b)²
+    double inverse_inertias = 0.0; ///< 1/I_a + 1/I_b, I = 0.4 m r²
+    double held_dyn = 0.0;         ///< F(h_min) (0 without van der Waals)
+};
+
+template <class Terms = RuntimeTerms>
+DUSTGROW_HD inline NearPairConstants near_pair_constants(double radius_a_cm, double radius_b_cm,
+                                                         double mass_a_g, double mass_b_g,
+                                                         const PairCoefficients& c) {
+    NearPairConstants k;
+    k.radius_sum_cm = radius_a_cm + radius_b_cm;
+    k.reduced_mass_g = mass_a_g * mass_b_g / (mass_a_g + mass_b_g);
+    k.inverse_sum = 1.0 / (radius_a_cm + radius_b_cm);
+    k.lever_a = radius_a_cm * k.inverse_sum;
+    k.lever_b = -radius_b_cm * k.inverse_sum;
+    k.couple_lever = 2.0 * radius_a_cm * radius_b_cm * k.inverse_sum * k.inverse_sum;
+    k.inverse_inertias =
+        2.5 / (mass_a_g * radius_a_cm * radius_a_cm) + 2.5 / (mass_b_g * radius_b_cm * radius_b_cm);
+    if (Terms::vdw(c)) {
+        const double cubed_a = radius_a_cm * radius_a_cm * radius_a_cm;
+        const double cubed_b = radius_b_cm * radius_b_cm * radius_b_cm;
+        k.held_dyn = vdw_force_dyn(k.radius_sum_cm, radius_a_cm - radius_b_cm, cubed_a * cubed_b,
+                                   c.h_min_cm, c.hamaker_erg, c.h_min_cm);
+    }
+    return k;
+}
+
+/// Velocity and spin of one monomer, what the contact terms need beyond the
+/// pair's constants.
+struct MonomerMotion {
+    Vec3 velocity_cm_s;
+    Vec3 spin_rad_s;
+};
+
 /// Contact forces (§3.2–3.5) of a pair with overlap δ (0 gives all terms 0).
 /// `separation` is x_b − x_a, `distance_cm` its length and `inverse_distance`
 /// 1/d; `previous_distance_cm` is the centre distance of the previous force
@@ -263,12 +308,12 @@ struct ContactForces {
 /// loop over pairs vectorises; only coefficients branch (a run-wide switch).
 template <class Terms = RuntimeTerms>
 DUSTGROW_HD inline ContactForces
-contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec3& separation,
-               double distance_cm, double inverse_distance, double overlap_cm,
-               double previous_distance_cm, const PairCoefficients& c) {
+contact_forces(const NearPairConstants& k, const MonomerMotion& a, const MonomerMotion& b,
+               const Vec3& separation, double distance_cm, double inverse_distance,
+               double overlap_cm, double previous_distance_cm, const PairCoefficients& c) {
     ContactForces out;
     out.loading = distance_cm < previous_distance_cm;
-    const double reduced_mass = a.mass_g * b.mass_g / (a.mass_g + b.mass_g); // μ_ab
+    const double reduced_mass = k.reduced_mass_g; // μ_ab
     const double elastic =
         elastic_force_dyn(overlap_cm, distance_cm, previous_distance_cm, reduced_mass, c);
     out.elastic_dyn = elastic;
@@ -279,9 +324,9 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
     }
     // Contact-point vectors from each centre; the contact point splits the
     // centre line in the ratio r_a : r_b.
-    const double inverse_sum = 1.0 / (a.radius_cm + b.radius_cm);
-    const Vec3 lever_a = separation * (a.radius_cm * inverse_sum);
-    const Vec3 lever_b = separation * (-b.radius_cm * inverse_sum);
+    const double inverse_sum = k.inverse_sum;
+    const Vec3 lever_a = separation * k.lever_a;
+    const Vec3 lever_b = separation * k.lever_b;
     Vec3 slide;
     if (Terms::slide(c)) {
         // [fix] b's contact point moves with ω_b × s_b (the reference code used −ω_b × s_a).
@@ -309,16 +354,13 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
         // [fix] A couple with the lever ℓ = 2 d r_a r_b/(r_a + r_b)² (= d/2 for
         // equal radii, where it is the reference code's torque): opposite
         // torques ±ℓ n̂ × F_roll conserve angular momentum and only dissipate.
-        const Vec3 couple_lever =
-            separation * (2.0 * a.radius_cm * b.radius_cm * inverse_sum * inverse_sum); // ℓ n̂
+        const Vec3 couple_lever = separation * k.couple_lever;                 // ℓ n̂
         const Vec3 rolling = cross(a.spin_rad_s - b.spin_rad_s, couple_lever); // ℓ (ω_d × n̂)
         const double speed = std::sqrt(norm_squared(rolling));
         // Clamped: at most what stops the rolling within one step, |w|/(ℓ²
         // (1/I_a + 1/I_b) Δt) for w = ℓ (ω_d × n̂), I = 0.4 m r².
         const double lever_squared = norm_squared(couple_lever);
-        const double inverse_inertias = 2.5 / (a.mass_g * a.radius_cm * a.radius_cm) +
-                                        2.5 / (b.mass_g * b.radius_cm * b.radius_cm);
-        const double stop_scale = 1.0 / (lever_squared * inverse_inertias * c.time_step_s);
+        const double stop_scale = 1.0 / (lever_squared * k.inverse_inertias * c.time_step_s);
         const double coulomb_scale = c.mu_roll * elastic / speed;
         const double magnitude = c.friction == Friction::literal ? coulomb_scale
                                  : stop_scale < coulomb_scale    ? stop_scale
@@ -329,6 +371,18 @@ contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec
         out.torque_on_b_dyn_cm -= couple;
     }
     return out;
+}
+
+/// The same from the two monomers' kinematics (their constants evaluated here).
+template <class Terms = RuntimeTerms>
+DUSTGROW_HD inline ContactForces
+contact_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec3& separation,
+               double distance_cm, double inverse_distance, double overlap_cm,
+               double previous_distance_cm, const PairCoefficients& c) {
+    return contact_forces<Terms>(
+        near_pair_constants<Terms>(a.radius_cm, b.radius_cm, a.mass_g, b.mass_g, c),
+        {a.velocity_cm_s, a.spin_rad_s}, {b.velocity_cm_s, b.spin_rad_s}, separation, distance_cm,
+        inverse_distance, overlap_cm, previous_distance_cm, c);
 }
 
 /// Everything one pair does to its two monomers.
@@ -347,13 +401,14 @@ struct PairForces {
 /// `separation` = x_b − x_a, `distance_squared` its square. Branch-free in
 /// the pair's values, like contact_forces().
 template <class Terms = RuntimeTerms>
-DUSTGROW_HD inline PairForces
-near_pair_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec3& separation,
-                 double distance_squared, double previous_distance_cm, const PairCoefficients& c) {
+DUSTGROW_HD inline PairForces near_pair_forces(const NearPairConstants& k, const MonomerMotion& a,
+                                               const MonomerMotion& b, const Vec3& separation,
+                                               double distance_squared, double previous_distance_cm,
+                                               const PairCoefficients& c) {
     PairForces out;
     const double distance = std::sqrt(distance_squared);
     const double inverse_distance = 1.0 / distance;
-    const double radius_sum = a.radius_cm + b.radius_cm;
+    const double radius_sum = k.radius_sum_cm;
     const double gap = distance - radius_sum;
     // Decided from d² (as the force loop sorts its near pairs, before any
     // square root); then δ = r_a + r_b − d ≥ 0.
@@ -361,21 +416,28 @@ near_pair_forces(const MonomerKinematics& a, const MonomerKinematics& b, const V
     out.distance_cm = distance;
     out.in_contact = touching;
     const ContactForces contact =
-        contact_forces<Terms>(a, b, separation, distance, inverse_distance, touching ? -gap : 0.0,
-                              previous_distance_cm, c);
+        contact_forces<Terms>(k, a, b, separation, distance, inverse_distance,
+                              touching ? -gap : 0.0, previous_distance_cm, c);
     out.loading = touching & contact.loading; // not &&: no branch
     out.elastic_dyn = contact.elastic_dyn;
     out.force_on_a_dyn = contact.force_on_a_dyn;
     out.torque_on_a_dyn_cm = contact.torque_on_a_dyn_cm;
     out.torque_on_b_dyn_cm = contact.torque_on_b_dyn_cm;
     if (Terms::vdw(c)) {
-        const double cubed_a = a.radius_cm * a.radius_cm * a.radius_cm;
-        const double cubed_b = b.radius_cm * b.radius_cm * b.radius_cm;
-        const double held = vdw_force_dyn(radius_sum, a.radius_cm - b.radius_cm, cubed_a * cubed_b,
-                                          c.h_min_cm, c.hamaker_erg, c.h_min_cm);
-        out.force_on_a_dyn += separation * (held * inverse_distance);
+        out.force_on_a_dyn += separation * (k.held_dyn * inverse_distance);
     }
     return out;
+}
+
+/// The same from the two monomers' kinematics (their constants evaluated here).
+template <class Terms = RuntimeTerms>
+DUSTGROW_HD inline PairForces
+near_pair_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec3& separation,
+                 double distance_squared, double previous_distance_cm, const PairCoefficients& c) {
+    return near_pair_forces<Terms>(
+        near_pair_constants<Terms>(a.radius_cm, b.radius_cm, a.mass_g, b.mass_g, c),
+        {a.velocity_cm_s, a.spin_rad_s}, {b.velocity_cm_s, b.spin_rad_s}, separation,
+        distance_squared, previous_distance_cm, c);
 }
 
 /// Whether a pair is near (h < h_min, or in contact when A = 0): the pairs
