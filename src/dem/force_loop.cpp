@@ -797,23 +797,36 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
         const double* __restrict odist = out[Column::distance].data();
         const double* __restrict oloading = out[Column::loading].data();
         const double* __restrict oelastic = out[Column::elastic].data();
+        // Pairs come sorted by a, and b > a: monomer a's sums of one row stay
+        // in registers (the same additions in the same order; no other pair of
+        // the row touches a), only the b side goes through memory.
         const std::size_t count = work.touching_count;
-        for (std::size_t t = 0; t < count; ++t) {
+        for (std::size_t t = 0; t < count;) {
             const std::uint32_t a = ia[t];
-            const std::uint32_t b = ib[t];
-            fx[a] += ofx[t];
-            fy[a] += ofy[t];
-            fz[a] += ofz[t];
-            fx[b] -= ofx[t];
-            fy[b] -= ofy[t];
-            fz[b] -= ofz[t];
-            tx[a] += oax[t];
-            ty[a] += oay[t];
-            tz[a] += oaz[t];
-            tx[b] += obx[t];
-            ty[b] += oby[t];
-            tz[b] += obz[t];
-            contact[t] = {a, b, odist[t], oloading[t] != 0.0, oelastic[t]};
+            double sfx = fx[a], sfy = fy[a], sfz = fz[a];
+            double stx = tx[a], sty = ty[a], stz = tz[a];
+            for (; t < count && ia[t] == a; ++t) {
+                const std::uint32_t b = ib[t];
+                sfx += ofx[t];
+                sfy += ofy[t];
+                sfz += ofz[t];
+                fx[b] -= ofx[t];
+                fy[b] -= ofy[t];
+                fz[b] -= ofz[t];
+                stx += oax[t];
+                sty += oay[t];
+                stz += oaz[t];
+                tx[b] += obx[t];
+                ty[b] += oby[t];
+                tz[b] += obz[t];
+                contact[t] = {a, b, odist[t], oloading[t] != 0.0, oelastic[t]};
+            }
+            fx[a] = sfx;
+            fy[a] = sfy;
+            fz[a] = sfz;
+            tx[a] = stx;
+            ty[a] = sty;
+            tz[a] = stz;
         }
         contact += count;
         const std::uint32_t* __restrict ha = work.held_a.data();
@@ -822,15 +835,21 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
         const double* __restrict hy = work.held_y.data();
         const double* __restrict hz = work.held_z.data();
         const std::size_t held = work.held_count;
-        for (std::size_t t = 0; t < held; ++t) {
+        for (std::size_t t = 0; t < held;) {
             const std::uint32_t a = ha[t];
-            const std::uint32_t b = hb[t];
-            fx[a] += hx[t];
-            fy[a] += hy[t];
-            fz[a] += hz[t];
-            fx[b] -= hx[t];
-            fy[b] -= hy[t];
-            fz[b] -= hz[t];
+            double sfx = fx[a], sfy = fy[a], sfz = fz[a];
+            for (; t < held && ha[t] == a; ++t) {
+                const std::uint32_t b = hb[t];
+                sfx += hx[t];
+                sfy += hy[t];
+                sfz += hz[t];
+                fx[b] -= hx[t];
+                fy[b] -= hy[t];
+                fz[b] -= hz[t];
+            }
+            fx[a] = sfx;
+            fy[a] = sfy;
+            fz[a] = sfz;
         }
     }
 }
