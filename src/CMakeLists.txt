@@ -85,13 +85,20 @@ add_library(dustgrow_campaign_model STATIC
 target_link_libraries(dustgrow_campaign_model PUBLIC dustgrow_growth dustgrow_metrics
     PRIVATE tomlplusplus::tomlplusplus)
 
-# The campaign runner: ledger, worker, master/reducer/worker roles; the only
-# layer that includes MPI (comm.cpp).
+# The campaign runner: ledger, worker, the master/reducer/worker roles (one
+# file each, what they share in roles.hpp), the lease, the live status; the
+# only layer that includes MPI (comm.cpp).
 add_library(dustgrow_campaign STATIC
     campaign/serialize.cpp
     campaign/ledger.cpp
     campaign/task_runner.cpp
     campaign/comm.cpp
+    campaign/roles.cpp
+    campaign/lease.cpp
+    campaign/live_status.cpp
+    campaign/master.cpp
+    campaign/reducer_rank.cpp
+    campaign/worker_rank.cpp
     campaign/runner.cpp)
 target_link_libraries(dustgrow_campaign PUBLIC dustgrow_archive dustgrow_campaign_model)
 if(DUSTGROW_HAVE_MPI)

@@ -1,0 +1,674 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The master rank (campaign.md §3–§5): the lease, the ledger and the archive,
+// the schedule of tasks over the workers, checkpoints, the live status and
+// the progress line; with one rank it also runs the tasks itself.
+#include "lease.hpp"
+#include "roles.hpp"
+
+#include "dustgrow/archive/aggregate_file.hpp"
+#include "dustgrow/archive/campaign_archive.hpp"
+#include "dustgrow/campaign/ledger.hpp"
+#include "dustgrow/campaign/serialize.hpp"
+#include "dustgrow/campaign/task_runner.hpp"
+#include "dustgrow/core/json.hpp"
+#include "dustgrow/core/text.hpp"
+#include "dustgrow/core/time.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <thread>
+#include <unistd.h>
+
+namespace dustgrow::campaign::roles {
+
+namespace {
+
+struct WorkerView {
+    int rank = 0;
+    bool busy = false;
+    bool exited = false;
+    std::uint64_t task = 0;
+    std::uint32_t collisions_done = 0;
+    std::uint32_t collisions_total = 0;
+    std::string phase;
+    double started_unix = 0.0;
+    double heartbeat_unix = 0.0;
+};
+
+/// A result of the first rule for crashes, which counted every job death
+/// before a task's first checkpoint as its worker's crash and failed innocent
+/// tasks after repeated master kills: such tasks are run again.
+bool failed_by_the_old_crash_rule(const LedgerState& state, std::uint64_t id) {
+    const auto found = state.results.find(id);
+    return found != state.results.end() && found->second.result.failed &&
+           found->second.result.failure_reason.rfind("its worker crashed ", 0) == 0;
+}
+
+class Master {
+public:
+    Master(const Manifest& manifest, const CampaignRunOptions& options, Comm& comm,
+           const std::vector<Task>& tasks, StopWatch& stop)
+        : manifest_(manifest)
+        , options_(options)
+        , comm_(comm)
+        , tasks_(tasks)
+        , stop_(stop)
+        , paths_(CampaignPaths::of(options.archive.empty() ? manifest.archive : options.archive))
+        , lease_(paths_.lock, paths_.archive) {
+        for (const Task& t : tasks_) {
+            by_id_[t.id] = &t;
+        }
+    }
+
+    /// Checks the archive and ledger, takes the lock, rebuilds the archive.
+    /// Returns an error message (nothing touched) or empty.
+    std::string prepare();
+    CampaignRunResult run();
+
+private:
+    bool single() const { return comm_.size() == 1; }
+    bool separate_reducer() const { return comm_.size() >= 3; }
+    int first_worker() const { return comm_.size() >= 3 ? 2 : 1; }
+
+    /// Renews the lease; stops the run if another run took it.
+    void renew_lock();
+
+    std::optional<const Task*> next_task();
+    std::string checkpoint_path(std::uint64_t id) const {
+        return paths_.checkpoints + "/" + task_id_text(id) + ".h5";
+    }
+    std::uint32_t resumes_of(std::uint64_t id) const;
+    void started(const Task& task, int rank);
+    void checkpoint(std::uint64_t id, const std::string& image, std::uint32_t collisions);
+    void finished(TaskResult result, int rank);
+    void stopped(std::uint64_t id, const std::string& image);
+    void reducer_add(const TaskRecord& record);
+    Summary reducer_summary();
+    void maintain(bool force);
+    void write_archive();
+    void write_live(const char* state);
+    void show_progress(bool final_line);
+    void run_inline();
+    void run_distributed();
+
+    const Manifest& manifest_;
+    const CampaignRunOptions& options_;
+    Comm& comm_;
+    const std::vector<Task>& tasks_;
+    StopWatch& stop_;
+    CampaignPaths paths_;
+    std::map<std::uint64_t, const Task*> by_id_;
+    std::optional<Ledger> ledger_;
+    Lease lease_;
+    std::deque<const Task*> pending_;
+    std::map<int, WorkerView> workers_;
+    Reducer local_reducer_;
+    std::uint64_t run_now_ = 0;
+    std::uint64_t failed_now_ = 0;
+    bool archive_dirty_ = true;
+    Clock::time_point started_ = Clock::now();
+    Clock::time_point last_archive_ = Clock::now() - std::chrono::hours(1);
+    Clock::time_point last_live_ = Clock::now() - std::chrono::hours(1);
+    Clock::time_point last_lock_ = Clock::now();
+    Clock::time_point last_progress_ = Clock::now() - std::chrono::hours(1);
+    double started_unix_ = unix_now();
+    std::vector<std::string> failures_;
+    bool abandoned_ = false; ///< workers left behind after the grace period
+};
+
+void Master::renew_lock() {
+    if (!lease_.held()) {
+        return;
+    }
+    if (!lease_.renew()) {
+        stop_.set();
+        return;
+    }
+    last_lock_ = Clock::now();
+}
+
+std::string Master::prepare() {
+    const std::string physics = campaign_identity_text(manifest_);
+    std::string detail;
+    const ArchiveKind kind = inspect_campaign_archive(paths_.archive, &detail);
+    const bool have_ledger = std::filesystem::exists(paths_.ledger);
+    if (kind == ArchiveKind::foreign) {
+        return paths_.archive + " is not a dustgrow campaign archive (" + detail +
+               "); it is left untouched: give another --archive";
+    }
+    if (kind == ArchiveKind::unreadable && !have_ledger) {
+        return "cannot read " + paths_.archive + " (" + detail + ") and there is no ledger (" +
+               paths_.ledger +
+               ") to rebuild it from; it is left untouched: move it away or give "
+               "another --archive";
+    }
+    if (kind == ArchiveKind::campaign) {
+        const CampaignArchive stored = read_campaign_archive(paths_.archive);
+        const std::string difference = parameter_difference(stored.header.physics_text, physics);
+        if (!difference.empty()) {
+            return paths_.archive + " holds a campaign with other physics or metric settings (" +
+                   difference +
+                   "); nothing was run and the archive is untouched: restore the "
+                   "manifest or give another --archive";
+        }
+        if (stored.header.campaign_name != manifest_.name) {
+            return paths_.archive + " holds the campaign '" + stored.header.campaign_name +
+                   "', the manifest names '" + manifest_.name +
+                   "'; nothing was run and the archive is untouched: give the manifest its "
+                   "name back, or another --archive";
+        }
+        if (!have_ledger) {
+            return paths_.archive + " has no ledger (" + paths_.ledger +
+                   " is missing), so it cannot be extended safely; it is left untouched: "
+                   "give another --archive (status and summary still read it)";
+        }
+    }
+    if (have_ledger) {
+        const LedgerState stored = Ledger::read(paths_.ledger);
+        const std::string difference = parameter_difference(stored.physics_text, physics);
+        if (!stored.physics_text.empty() && !difference.empty()) {
+            return paths_.ledger + " records a campaign with other physics or metric settings (" +
+                   difference +
+                   "); nothing was run: restore the manifest or give another "
+                   "--archive";
+        }
+        if (!stored.campaign_name.empty() && stored.campaign_name != manifest_.name) {
+            return paths_.ledger + " records the campaign '" + stored.campaign_name +
+                   "', the manifest names '" + manifest_.name +
+                   "'; nothing was run: give the manifest its name back, or another --archive";
+        }
+    }
+    if (std::string refused = lease_.acquire(); !refused.empty()) {
+        return refused;
+    }
+    ledger_.emplace(Ledger::open(paths_.ledger, physics, manifest_.name));
+    if (ledger_->state().repaired_bytes > 0) {
+        log_line("%s: cut a torn last record (%llu bytes) left by a crash", paths_.ledger.c_str(),
+                 static_cast<unsigned long long>(ledger_->state().repaired_bytes));
+    }
+    if (kind == ArchiveKind::unreadable) {
+        log_line("%s was unreadable (%s); rebuilding it from the ledger", paths_.archive.c_str(),
+                 detail.c_str());
+    }
+    ledger_->record_run(manifest_.text, manifest_.source, comm_.size());
+    std::filesystem::create_directories(paths_.checkpoints);
+
+    // Tasks in flight whenever the job died, without checkpoint progress,
+    // more often than `retries` are failed now: a task that ends the job every
+    // time cannot loop for ever. (A master cannot tell a task that kills the
+    // job from a job killed from outside, so only stalls count, never
+    // interruptions after progress.)
+    for (const Task& t : tasks_) {
+        if (!failed_by_the_old_crash_rule(ledger_->state(), t.id) &&
+            ledger_->state().results.count(t.id) > 0) {
+            continue;
+        }
+        const auto stalls = ledger_->state().stalls.find(t.id);
+        if (stalls != ledger_->state().stalls.end() && stalls->second > manifest_.retries) {
+            TaskResult r;
+            r.task_id = t.id;
+            r.failed = true;
+            r.stalls = stalls->second;
+            r.failure_reason = "the campaign's job died " + std::to_string(stalls->second) +
+                               " times while this task ran, each time before its first "
+                               "checkpoint (retries = " +
+                               std::to_string(manifest_.retries) + "): it may be what ends the job";
+            ledger_->record_finished({t.coordinates, t.growth.seed, canonical_text(t), r});
+        }
+    }
+    std::vector<const Task*> pending;
+    for (const Task& t : tasks_) {
+        if (ledger_->state().results.count(t.id) == 0 ||
+            failed_by_the_old_crash_rule(ledger_->state(), t.id)) {
+            pending.push_back(&t);
+        }
+    }
+    std::stable_sort(pending.begin(), pending.end(), [](const Task* a, const Task* b) {
+        if (a->expected_cost != b->expected_cost) {
+            return a->expected_cost > b->expected_cost;
+        }
+        return a->id < b->id;
+    });
+    pending_.assign(pending.begin(), pending.end());
+    log_line("campaign %s: %zu tasks, %zu done before, %zu to run; archive %s, %d rank(s)",
+             manifest_.name.c_str(), tasks_.size(), tasks_.size() - pending_.size(),
+             pending_.size(), paths_.archive.c_str(), comm_.size());
+    return {};
+}
+
+std::optional<const Task*> Master::next_task() {
+    if (pending_.empty()) {
+        return std::nullopt;
+    }
+    const Task* t = pending_.front();
+    pending_.pop_front();
+    return t;
+}
+
+std::uint32_t Master::resumes_of(std::uint64_t id) const {
+    if (!std::filesystem::exists(checkpoint_path(id))) {
+        return 0;
+    }
+    const auto starts = ledger_->state().starts.find(id);
+    return starts == ledger_->state().starts.end() ? 0 : starts->second;
+}
+
+void Master::started(const Task& task, int rank) {
+    ledger_->record_started(task.id, rank);
+    WorkerView& w = workers_[rank];
+    w.rank = rank;
+    w.busy = true;
+    w.task = task.id;
+    w.collisions_done = 0;
+    w.collisions_total = 0;
+    w.phase = "starting";
+    w.started_unix = w.heartbeat_unix = unix_now();
+}
+
+void Master::checkpoint(std::uint64_t id, const std::string& image, std::uint32_t collisions) {
+    write_file_atomically(checkpoint_path(id), image);
+    ledger_->record_progress(id, collisions); // progress: a later job death costs no retry
+}
+
+void Master::finished(TaskResult result, int rank) {
+    const Task& task = *by_id_.at(result.task_id);
+    const auto stalls = ledger_->state().stalls.find(task.id);
+    result.stalls = stalls == ledger_->state().stalls.end() ? 0 : stalls->second;
+    const TaskRecord record{task.coordinates, task.growth.seed, canonical_text(task), result};
+    ledger_->record_finished(record); // durable from here on
+    std::remove(checkpoint_path(task.id).c_str());
+    reducer_add(record);
+    ++run_now_;
+    archive_dirty_ = true;
+    WorkerView& w = workers_[rank];
+    w.busy = false;
+    w.heartbeat_unix = unix_now();
+    const std::string label =
+        group_label(group_of(task.coordinates)) + "/r" + std::to_string(task.coordinates.replica);
+    if (result.failed) {
+        ++failed_now_;
+        failures_.push_back(task_id_text(task.id) + " " + label + ": " + result.failure_reason);
+        log_line("task %s (%s) FAILED: %s", task_id_text(task.id).c_str(), label.c_str(),
+                 result.failure_reason.c_str());
+    } else if (!options_.terminal) {
+        log_line("task %s (%s) done on rank %d: %u collisions, %.3g s growing, %.3g s measuring",
+                 task_id_text(task.id).c_str(), label.c_str(), rank, result.collisions,
+                 result.growth_wall_s, result.metrics_wall_s);
+    }
+}
+
+void Master::stopped(std::uint64_t id, const std::string& image) {
+    if (!image.empty()) {
+        write_file_atomically(checkpoint_path(id), image);
+    }
+    ledger_->record_stopped(id);
+    for (auto& [rank, w] : workers_) {
+        if (w.busy && w.task == id) {
+            w.busy = false;
+        }
+    }
+}
+
+void Master::reducer_add(const TaskRecord& record) {
+    if (record.result.failed || by_id_.count(record.result.task_id) == 0) {
+        // Failed tasks have no metrics (they are counted apart); results of
+        // tasks no longer in the manifest stay in the archive, outside the summary.
+        return;
+    }
+    const TaskMetrics metrics = task_metrics(record.result, group_of(record.coordinates));
+    if (separate_reducer()) {
+        ByteWriter out;
+        encode(out, metrics);
+        comm_.send(1, tag_reduce_add, out.bytes());
+    } else {
+        local_reducer_.add(metrics);
+    }
+}
+
+Summary Master::reducer_summary() {
+    if (!separate_reducer()) {
+        return local_reducer_.summarize();
+    }
+    comm_.send(1, tag_reduce_request, {});
+    while (true) {
+        if (std::optional<Message> m = comm_.poll(1, tag_reduce_summary)) {
+            ByteReader in(m->bytes);
+            return decode_summary(in);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+}
+
+void Master::write_archive() {
+    CampaignHeader header;
+    header.campaign_name = manifest_.name;
+    header.manifest_text = manifest_.text;
+    header.manifest_source = manifest_.source;
+    header.physics_text = campaign_identity_text(manifest_);
+    header.tasks_total = tasks_.size();
+    std::vector<const ArchivedTask*> records;
+    for (const auto& [id, record] : ledger_->state().results) {
+        records.push_back(&record);
+    }
+    write_campaign_archive(paths_.archive, header, records, reducer_summary());
+    archive_dirty_ = false;
+    last_archive_ = Clock::now();
+}
+
+void Master::write_live(const char* state) {
+    LiveStatus live;
+    std::map<GroupKey, LiveStatus::Group> groups;
+    for (const Task& t : tasks_) {
+        LiveStatus::Group& g = groups[group_of(t.coordinates)];
+        ++g.total;
+        const auto r = ledger_->state().results.find(t.id);
+        if (r != ledger_->state().results.end()) {
+            ++(r->second.result.failed ? g.failed : g.done);
+            ++(r->second.result.failed ? live.failed : live.done);
+        }
+    }
+    for (const auto& [rank, w] : workers_) {
+        LiveStatus::Worker v;
+        v.rank = rank;
+        v.busy = w.busy;
+        v.heartbeat_unix = w.heartbeat_unix;
+        if (w.busy) {
+            const Task& t = *by_id_.at(w.task);
+            ++live.running;
+            ++groups[group_of(t.coordinates)].running;
+            v.task = task_id_text(w.task);
+            v.group = group_label(group_of(t.coordinates));
+            v.replica = t.coordinates.replica;
+            v.collision = w.collisions_done;
+            v.collisions_total = w.collisions_total;
+            v.phase = w.phase;
+            v.task_started_unix = w.started_unix;
+        }
+        live.workers.push_back(std::move(v));
+    }
+    for (auto& [key, g] : groups) {
+        g.label = group_label(key);
+        g.pending = g.total - g.done - g.failed - g.running;
+        live.groups.push_back(g);
+    }
+    live.campaign = manifest_.name;
+    live.state = state;
+    live.host = host_name();
+    live.pid = ::getpid();
+    live.ranks = comm_.size();
+    live.started_unix = started_unix_;
+    live.updated_unix = unix_now();
+    live.total = tasks_.size();
+    live.pending = live.total - live.done - live.failed - live.running;
+    live.run_now = run_now_;
+    const double elapsed = seconds_since(started_);
+    const double rate = elapsed > 0 ? static_cast<double>(run_now_) / elapsed : 0.0;
+    live.throughput_per_hour = rate * 3600.0;
+    if (rate > 0) {
+        live.eta_s = static_cast<double>(live.total - live.done - live.failed) / rate;
+    }
+    live.failures = failures_;
+    write_file_atomically(paths_.live, encode(live));
+    last_live_ = Clock::now();
+}
+
+void Master::show_progress(bool final_line) {
+    if (!options_.terminal) {
+        return;
+    }
+    if (!final_line && seconds_since(last_progress_) < 0.5) {
+        return;
+    }
+    last_progress_ = Clock::now();
+    std::uint64_t done = 0;
+    for (const Task& t : tasks_) {
+        done += ledger_->state().results.count(t.id);
+    }
+    std::uint64_t running = 0;
+    for (const auto& [rank, w] : workers_) {
+        running += w.busy ? 1 : 0;
+    }
+    const double elapsed = seconds_since(started_);
+    const double rate = elapsed > 0 ? static_cast<double>(run_now_) / elapsed : 0.0;
+    const double left = static_cast<double>(tasks_.size() - done);
+    std::fprintf(stderr,
+                 "\r[campaign] %llu/%zu done (%llu failed), %llu running, elapsed %s, "
+                 "remaining ~%s   ",
+                 static_cast<unsigned long long>(done), tasks_.size(),
+                 static_cast<unsigned long long>(failed_now_),
+                 static_cast<unsigned long long>(running), clock_text(elapsed).c_str(),
+                 clock_text(rate > 0 ? left / rate : -1).c_str());
+    if (final_line) {
+        std::fprintf(stderr, "\n");
+    }
+    std::fflush(stderr);
+}
+
+void Master::maintain(bool force) {
+    if (force || (archive_dirty_ && seconds_since(last_archive_) >= options_.archive_interval_s)) {
+        write_archive();
+    }
+    if (force || seconds_since(last_live_) >= 2.0) {
+        write_live("running");
+    }
+    if (seconds_since(last_lock_) >= 10.0) {
+        renew_lock();
+    }
+    show_progress(false);
+}
+
+void Master::run_inline() {
+    WorkerView& self = workers_[0];
+    self.rank = 0;
+    while (!stop_.check()) {
+        const std::optional<const Task*> next = next_task();
+        if (!next) {
+            break;
+        }
+        const Task& task = **next;
+        const std::uint64_t id = task.id;
+        const std::uint32_t resumes = resumes_of(id);
+        started(task, 0);
+        // The live status, the lock and the archive are kept up to date while
+        // the task runs (also while it measures, which reports no collisions).
+        TaskRunControl control =
+            task_control(options_, manifest_.records_trajectory(task.coordinates.replica), stop_,
+                         [this] { maintain(false); });
+        control.checkpoint = [&](const std::string& image, std::uint32_t collisions) {
+            checkpoint(id, image, collisions);
+            maintain(false);
+        };
+        control.progress = [&](std::uint32_t done, std::uint32_t total, const char* phase) {
+            self.collisions_done = done;
+            self.collisions_total = total;
+            self.phase = phase;
+            self.heartbeat_unix = unix_now();
+            maintain(false);
+        };
+        const std::string image = read_file(checkpoint_path(id));
+        TaskRun run = run_task(task, image, resumes, control);
+        if (!run.checkpoint_note.empty()) {
+            log_line("task %s: %s", task_id_text(id).c_str(), run.checkpoint_note.c_str());
+        }
+        if (run.outcome == TaskOutcome::finished) {
+            finished(std::move(run.result), 0);
+        } else {
+            stopped(id, run.checkpoint_image);
+        }
+        maintain(false);
+    }
+}
+
+void Master::run_distributed() {
+    for (int r = first_worker(); r < comm_.size(); ++r) {
+        workers_[r].rank = r;
+    }
+    bool stopping = false;
+    std::optional<Clock::time_point> stop_time;
+    while (true) {
+        if (!stopping && stop_.check()) {
+            stopping = true;
+            stop_time = Clock::now();
+            log_line("stopping: asking the workers to checkpoint");
+            for (auto& [rank, w] : workers_) {
+                if (!w.exited) {
+                    comm_.send(rank, tag_stop, {});
+                }
+            }
+        }
+        bool all_exited = true;
+        for (const auto& [rank, w] : workers_) {
+            all_exited = all_exited && w.exited;
+        }
+        if (all_exited) {
+            break;
+        }
+        if (stopping && seconds_since(*stop_time) > options_.grace_s) {
+            log_line("the grace period of %.0f s is over; leaving the workers that did not answer",
+                     options_.grace_s);
+            for (auto& [rank, w] : workers_) {
+                if (w.busy) {
+                    ledger_->record_stopped(w.task); // a stop, not a crash: keeps its retries
+                    w.busy = false;
+                }
+            }
+            abandoned_ = true;
+            break;
+        }
+        std::optional<Message> m = comm_.poll();
+        if (!m) {
+            maintain(false);
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            continue;
+        }
+        WorkerView& w = workers_[m->source];
+        w.heartbeat_unix = unix_now();
+        ByteReader in(m->bytes);
+        switch (m->tag) {
+        case tag_ready: {
+            if (in.boolean()) {
+                stop_.set(); // a worker was signalled: the whole campaign stops
+            }
+            const std::optional<const Task*> next =
+                stopping || stop_.check() ? std::nullopt : next_task();
+            if (!next) {
+                ByteWriter out;
+                out.boolean(stop_.check());
+                comm_.send(m->source, tag_exit, out.bytes());
+                w.exited = true;
+                break;
+            }
+            const Task& task = **next;
+            ByteWriter out;
+            out.u64(task.id);
+            out.u32(resumes_of(task.id));
+            out.str(read_file(checkpoint_path(task.id)));
+            started(task, m->source);
+            comm_.send(m->source, tag_task, out.bytes());
+            break;
+        }
+        case tag_progress: {
+            in.u64();
+            w.collisions_done = in.u32();
+            w.collisions_total = in.u32();
+            w.phase = in.str();
+            break;
+        }
+        case tag_checkpoint: {
+            const std::uint64_t id = in.u64();
+            w.collisions_done = in.u32();
+            checkpoint(id, in.str(), w.collisions_done);
+            break;
+        }
+        case tag_result:
+            finished(decode_task_result(in), m->source);
+            break;
+        case tag_stopped: {
+            const std::uint64_t id = in.u64();
+            stopped(id, in.str());
+            break;
+        }
+        case tag_note:
+            log_line("%s", in.str().c_str());
+            break;
+        default:
+            break;
+        }
+        maintain(false);
+    }
+}
+
+CampaignRunResult Master::run() {
+    // Every rank is in its loop now (after the verdict): the reducer can take
+    // what earlier runs finished, and the archive is rebuilt from the ledger.
+    for (const auto& [id, record] : ledger_->state().results) {
+        reducer_add(record);
+    }
+    write_archive();
+    write_live("running");
+    if (single()) {
+        run_inline();
+    } else {
+        run_distributed();
+    }
+    CampaignRunResult result;
+    result.archive = paths_.archive;
+    result.tasks_total = tasks_.size();
+    for (const Task& t : tasks_) {
+        const auto r = ledger_->state().results.find(t.id);
+        if (r != ledger_->state().results.end()) {
+            ++(r->second.result.failed ? result.tasks_failed : result.tasks_done);
+        }
+    }
+    result.tasks_run_now = run_now_;
+    const bool complete = result.tasks_done + result.tasks_failed == result.tasks_total;
+    result.outcome = complete ? CampaignOutcome::complete : CampaignOutcome::stopped;
+    result.summary = reducer_summary();
+    write_archive();
+    write_live(complete ? "complete" : "stopped");
+    show_progress(true);
+    if (separate_reducer()) {
+        ByteWriter out;
+        out.boolean(!complete);
+        comm_.send(1, tag_exit, out.bytes());
+    }
+    lease_.release();
+    if (abandoned_) {
+        // Workers still busy cannot be told to exit; everything is durable, so
+        // end the whole job now rather than hang in MPI_Finalize.
+        std::fflush(stdout);
+        std::fflush(stderr);
+        abort_all(3);
+    }
+    return result;
+}
+
+} // namespace
+
+CampaignRunResult master_rank(const Manifest& manifest, const CampaignRunOptions& options,
+                              Comm& comm, const std::vector<Task>& tasks, StopWatch& stop) {
+    Master master(manifest, options, comm, tasks, stop);
+    std::string refused;
+    try {
+        refused = master.prepare();
+    } catch (const Error& e) {
+        refused = e.what();
+    }
+    ByteWriter verdict;
+    verdict.str(refused);
+    comm.broadcast(verdict.bytes());
+    if (!refused.empty()) {
+        CampaignRunResult result;
+        result.outcome = CampaignOutcome::refused;
+        result.message = refused;
+        return result;
+    }
+    return master.run();
+}
+
+} // namespace dustgrow::campaign::roles
