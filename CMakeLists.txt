@@ -55,5 +55,6 @@ if(BUILD_TESTING)
     add_subdirectory(tests)
 endif()
 add_subdirectory(tools/bench)
+add_subdirectory(tools/gpu)
 
 dustgrow_report_features()

@@ -24,7 +24,8 @@ add_library(dustgrow_dem STATIC
     dem/particles.cpp
     dem/force_loop.cpp
     dem/system.cpp
-    dem/two_body.cpp)
+    dem/two_body.cpp
+    dem/batch_engine.cpp)
 target_link_libraries(dustgrow_dem PUBLIC dustgrow_physics)
 if(DUSTGROW_HAVE_OPENMP)
     target_link_libraries(dustgrow_dem PRIVATE OpenMP::OpenMP_CXX)
@@ -108,9 +109,18 @@ endif()
 if(DUSTGROW_HAVE_CUDA)
     # Compile check: the pair kernel builds as device code (the future GPU
     # force loop calls the same functions).
+    # And the batched engine's CUDA back end (cuda/batch_engine.cu), the
+    # per-monomer kernels of dem/batch_kernel.hpp: no FMA contraction
+    # (-fmad=false, as -ffp-contract=off for C++), never fast math.
     add_library(dustgrow_cuda_kernel_check OBJECT cuda/pair_kernel_check.cu)
     target_include_directories(dustgrow_cuda_kernel_check PRIVATE
         "${PROJECT_SOURCE_DIR}/include")
+    add_library(dustgrow_cuda_engine OBJECT cuda/batch_engine.cu)
+    target_include_directories(dustgrow_cuda_engine PRIVATE
+        "${PROJECT_SOURCE_DIR}/include" "${PROJECT_BINARY_DIR}/generated/include")
+    foreach(target dustgrow_cuda_kernel_check dustgrow_cuda_engine)
+        target_compile_options(${target} PRIVATE -fmad=false)
+    endforeach()
 endif()
 
 # The sbatch template, compiled in (slurm/campaign.sbatch.in).

@@ -22,7 +22,8 @@ endfunction()
 
 dustgrow_add_test(unit_core unit unit/test_random.cpp)
 dustgrow_add_test(unit_physics unit unit/test_pair_kernel.cpp unit/test_stiffness.cpp)
-dustgrow_add_test(unit_dem unit unit/test_force_loop.cpp unit/test_two_body.cpp)
+dustgrow_add_test(unit_dem unit unit/test_force_loop.cpp unit/test_two_body.cpp
+    unit/test_batch_engine.cpp)
 if(DUSTGROW_HAVE_OPENMP)
     target_compile_definitions(unit_dem PRIVATE DUSTGROW_TEST_THREADS=2)
 endif()
@@ -107,3 +108,11 @@ add_test(NAME Slurm.SubmitPreemptRequeueResume
         "${CMAKE_CURRENT_BINARY_DIR}/slurm-test-result.txt")
 set_tests_properties(Slurm.SubmitPreemptRequeueResume PROPERTIES
     LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+
+# tools/gpu-check's host half (no GPU here): the batched engine's batches of 1,
+# 7 and 64 systems against each system alone, and the benchmark table, through
+# the script itself (label integration).
+add_test(NAME GpuCheck.HostHalfRunsThroughTheScript
+    COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/gpu-check' && timeout -k 10 300 '${PROJECT_SOURCE_DIR}/tools/gpu-check' --build '${PROJECT_BINARY_DIR}' --host-only --quick '${CMAKE_CURRENT_BINARY_DIR}/gpu-check' > '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out' 2>&1; status=$?; cat '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out'; [ $status -eq 0 ] && grep -q 'Parity: every batch the same bits' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out' && grep -q '^| 30 | 4 |' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check/table.md' && [ $(grep -c 'same bits' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check/parity.log') -eq 6 ]")
+set_tests_properties(GpuCheck.HostHalfRunsThroughTheScript PROPERTIES LABELS integration
+    TIMEOUT 400)

@@ -1,0 +1,24 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+/// The batched engine's CUDA back end (src/cuda/batch_engine.cu), built only
+/// where CMake finds nvcc (DUSTGROW_HAVE_CUDA).
+
+#include "dustgrow/dem/batch_engine.hpp"
+
+#include <cstdint>
+#include <string>
+
+namespace dustgrow {
+
+/// Whether a usable CUDA device is present; otherwise `why` says what is missing.
+bool cuda_device_available(std::string& why);
+
+/// Advances every system of `engine` by `steps` steps on the GPU: the batch is
+/// copied to the device, stepped there (one block of `threads_per_block`
+/// threads per system, all steps in one launch) and copied back into
+/// `engine`. Returns empty, or CUDA's error text: then the engine's state may
+/// be partly copied back and must not be used.
+std::string cuda_step(BatchEngine& engine, std::uint64_t steps, unsigned threads_per_block = 128);
+
+} // namespace dustgrow

@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+/// The batched engine (issue 17), host back end: B independent systems of any
+/// sizes in one structure-of-arrays layout (batch_kernel.hpp), each stepped
+/// with velocity Verlet (physics.md §5, System's expressions) through the
+/// per-monomer kernels that the CUDA back end runs as well.
+///
+/// Determinism: a system's trajectory depends on its own state and
+/// coefficients only, never on B, on which systems share the batch, on how
+/// many steps one call takes, or on the order systems are stepped. Its forces
+/// agree with the CPU ForceLoop's to round-off (the engine's association is
+/// its own: batch_kernel.hpp).
+///
+/// Not yet here: the event checks (first contact, settle window, early end,
+/// miss, the failure watch, stop requests) that let a growth run on it.
+
+#include "dustgrow/dem/batch_kernel.hpp"
+#include "dustgrow/dem/force_loop.hpp"
+#include "dustgrow/dem/particles.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace dustgrow {
+
+class BatchEngine {
+public:
+    /// `slots`: history entries per monomer (contacts a monomer may have at
+    /// once; 12 spheres of one size touch one at most without overlapping
+    /// much, and an overflow is reported, never silent).
+    explicit BatchEngine(std::uint32_t slots = 16);
+
+    /// Adds a system (its forces are evaluated at once, every pair's history
+    /// from its current distance, as System does before its first step);
+    /// returns its index. `coefficients.time_step_s` is set to dt_s.
+    std::uint32_t add(const ParticleState& particles, PairCoefficients coefficients, double dt_s);
+
+    std::uint32_t systems() const noexcept {
+        return static_cast<std::uint32_t>(offset_.size() - 1);
+    }
+
+    /// Advances every system by `steps` velocity-Verlet steps.
+    void step(std::uint64_t steps);
+    /// Advances system s only.
+    void step_system(std::uint32_t s, std::uint64_t steps);
+
+    /// System s's monomers (positions, velocities, spins, forces, torques).
+    ParticleState particles(std::uint32_t s) const;
+    /// System s's pairs in contact at its last force evaluation, sorted (a, b)
+    /// with a < b, as the CPU loop lists them (loading and |F_el| not kept).
+    ContactList contacts(std::uint32_t s) const;
+    std::uint64_t steps_taken(std::uint32_t s) const { return steps_[s]; }
+    /// Whether a monomer of system s ever had more contacts than slots (its
+    /// history is then incomplete and the system must not be trusted).
+    bool overflowed(std::uint32_t s) const { return overflow_[s] != 0; }
+
+    /// The view the kernels take (host memory).
+    BatchView view();
+    /// Sizes of the view's arrays: monomers of all systems (offset.back()).
+    std::uint32_t monomers() const noexcept { return offset_.back(); }
+    std::uint32_t slots() const noexcept { return slots_; }
+    /// Counts `steps` more steps of every system, for a back end that advanced
+    /// the view itself (cuda_step()).
+    void count_external_steps(std::uint64_t steps) {
+        for (std::uint64_t& taken : steps_) {
+            taken += steps;
+        }
+    }
+
+private:
+    void evaluate(std::uint32_t s, BatchHistory history);
+
+    std::uint32_t slots_;
+    std::vector<std::uint32_t> offset_{0};
+    AlignedVector x_, y_, z_, vx_, vy_, vz_, wx_, wy_, wz_, fx_, fy_, fz_, tx_, ty_, tz_;
+    AlignedVector radius_, mass_, inertia_, kick_linear_, kick_angular_;
+    std::vector<PairCoefficients> coefficients_;
+    std::vector<std::uint64_t> evaluations_;
+    std::vector<std::uint64_t> steps_;
+    std::vector<std::uint32_t> partner_[2];
+    AlignedVector distance_[2];
+    std::vector<std::uint32_t> overflow_;
+};
+
+} // namespace dustgrow

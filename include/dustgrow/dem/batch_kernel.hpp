@@ -1,0 +1,169 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+/// The batched engine's per-monomer kernels (issue 17): many independent
+/// systems in one structure-of-arrays layout, system s owning monomers
+/// [offset[s], offset[s+1]). Each function handles one monomer of one system
+/// and is DUSTGROW_HD, so the host back end (a loop over monomers) and the
+/// CUDA back end (one block per system, one thread per monomer) run the same
+/// source. Plain pointers only: nothing here allocates.
+///
+/// The engine's own fixed association (not the CPU ForceLoop's): monomer i's
+/// force and torque are the sum over j ≠ i in ascending order, starting from
+/// +0, of the pair's pair_forces(min(i, j), max(i, j)) on i's side. Both sides
+/// of a pair evaluate the same call, so they see the same bits; no thread
+/// writes another's monomer, so no atomics and no order of arrival enter.
+///
+/// The loading history is a fixed table of `slots` entries per monomer: the
+/// partner and the centre distance of each pair in contact at the last force
+/// evaluation, double-buffered by the system's step parity (evaluation e reads
+/// buffer e mod 2 and writes the other). Both sides of a pair store the same
+/// distance, so both read the same d_prev.
+
+#include "dustgrow/core/host_device.hpp"
+#include "dustgrow/core/vec3.hpp"
+#include "dustgrow/physics/pair_kernel.hpp"
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+namespace dustgrow {
+
+/// A slot of the history table that holds no pair.
+inline constexpr std::uint32_t batch_no_partner = 0xffffffffu;
+
+/// Pointers into a batch (host or device memory alike).
+struct BatchView {
+    std::uint32_t systems = 0;
+    const std::uint32_t* offset = nullptr; ///< systems + 1 entries
+    double *x = nullptr, *y = nullptr, *z = nullptr;
+    double *vx = nullptr, *vy = nullptr, *vz = nullptr;
+    double *wx = nullptr, *wy = nullptr, *wz = nullptr;
+    double *fx = nullptr, *fy = nullptr, *fz = nullptr;
+    double *tx = nullptr, *ty = nullptr, *tz = nullptr;
+    const double* radius_cm = nullptr;
+    const double* mass_g = nullptr;
+    const double* kick_linear = nullptr;            ///< (Δt/2)/m per monomer
+    const double* kick_angular = nullptr;           ///< (Δt/2)/I per monomer
+    const PairCoefficients* coefficients = nullptr; ///< per system (time_step_s = its Δt)
+    std::uint64_t* evaluations = nullptr; ///< force evaluations so far, per system (the parity)
+    std::uint32_t slots = 0;              ///< history entries per monomer
+    std::uint32_t* partner[2] = {nullptr, nullptr};
+    double* distance[2] = {nullptr, nullptr};
+    std::uint32_t* overflow =
+        nullptr; ///< per system: set when a monomer had more contacts than slots
+};
+
+/// Where an evaluation's d_prev comes from (as HistoryStart of the CPU loop).
+enum class BatchHistory : std::uint32_t {
+    table,            ///< the history table; a pair absent from it has just touched
+    current_distance, ///< setting up: every pair from its current distance (u = 0)
+};
+
+DUSTGROW_HD inline MonomerKinematics batch_kinematics(const BatchView& v, std::uint32_t i) {
+    return {{v.x[i], v.y[i], v.z[i]},
+            {v.vx[i], v.vy[i], v.vz[i]},
+            {v.wx[i], v.wy[i], v.wz[i]},
+            v.radius_cm[i],
+            v.mass_g[i]};
+}
+
+/// Half a kick of monomer i (System::half_kick()'s expressions).
+DUSTGROW_HD inline void batch_half_kick(const BatchView& v, std::uint32_t i) {
+    const double linear = v.kick_linear[i];
+    const double angular = v.kick_angular[i];
+    v.vx[i] += linear * v.fx[i];
+    v.vy[i] += linear * v.fy[i];
+    v.vz[i] += linear * v.fz[i];
+    v.wx[i] += angular * v.tx[i];
+    v.wy[i] += angular * v.ty[i];
+    v.wz[i] += angular * v.tz[i];
+}
+
+/// x += v Δt for monomer i of system s (System::step()'s expressions).
+DUSTGROW_HD inline void batch_drift(const BatchView& v, std::uint32_t s, std::uint32_t i) {
+    const double dt = v.coefficients[s].time_step_s;
+    v.x[i] = v.x[i] + dt * v.vx[i];
+    v.y[i] = v.y[i] + dt * v.vy[i];
+    v.z[i] = v.z[i] + dt * v.vz[i];
+}
+
+/// Force, torque and history entries of monomer i of system s: the sum over
+/// the system's other monomers in ascending order (see the file's comment).
+/// The van der Waals cut-off (vdw_cutoff_radii > 0) culls a pair beyond it
+/// unless one of its monomers is the exact one, as the CPU loop does.
+DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s, std::uint32_t i,
+                                             BatchHistory history) {
+    const std::uint32_t begin = v.offset[s];
+    const std::uint32_t end = v.offset[s + 1];
+    const PairCoefficients& c = v.coefficients[s];
+    const std::uint32_t parity = static_cast<std::uint32_t>(v.evaluations[s] & 1u);
+    const std::uint32_t* old_partner = v.partner[parity] + static_cast<std::size_t>(i) * v.slots;
+    const double* old_distance = v.distance[parity] + static_cast<std::size_t>(i) * v.slots;
+    std::uint32_t* new_partner = v.partner[parity ^ 1u] + static_cast<std::size_t>(i) * v.slots;
+    double* new_distance = v.distance[parity ^ 1u] + static_cast<std::size_t>(i) * v.slots;
+    const bool culled = c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0;
+    const std::uint32_t exact =
+        c.exact_index == no_exact_index ? no_exact_index : begin + c.exact_index;
+    const MonomerKinematics me = batch_kinematics(v, i);
+    Vec3 force;
+    Vec3 torque;
+    std::uint32_t contacts = 0;
+    for (std::uint32_t j = begin; j < end; ++j) {
+        if (j == i) {
+            continue;
+        }
+        const MonomerKinematics other = batch_kinematics(v, j);
+        const bool first = i < j; // i is the pair's a
+        const MonomerKinematics& a = first ? me : other;
+        const MonomerKinematics& b = first ? other : me;
+        const Vec3 separation = b.position_cm - a.position_cm;
+        const double distance_squared = norm_squared(separation);
+        if (culled && i != exact && j != exact &&
+            distance_squared >
+                vdw_cutoff_distance_squared(a.radius_cm, b.radius_cm, c.vdw_cutoff_radii)) {
+            continue;
+        }
+        // ∞: a pair absent from the table has just touched.
+        double previous = static_cast<double>(INFINITY);
+        if (history == BatchHistory::current_distance) {
+            previous = std::sqrt(distance_squared);
+        } else {
+            for (std::uint32_t k = 0; k < v.slots && old_partner[k] != batch_no_partner; ++k) {
+                if (old_partner[k] == j) {
+                    previous = old_distance[k];
+                    break;
+                }
+            }
+        }
+        const PairForces f = pair_forces(a, b, previous, c);
+        if (first) {
+            force += f.force_on_a_dyn;
+            torque += f.torque_on_a_dyn_cm;
+        } else {
+            force -= f.force_on_a_dyn;
+            torque += f.torque_on_b_dyn_cm;
+        }
+        if (f.in_contact) {
+            if (contacts < v.slots) {
+                new_partner[contacts] = j;
+                new_distance[contacts] = f.distance_cm;
+            } else {
+                v.overflow[s] = 1u;
+            }
+            ++contacts;
+        }
+    }
+    for (std::uint32_t k = contacts; k < v.slots; ++k) {
+        new_partner[k] = batch_no_partner;
+    }
+    v.fx[i] = force.x;
+    v.fy[i] = force.y;
+    v.fz[i] = force.z;
+    v.tx[i] = torque.x;
+    v.ty[i] = torque.y;
+    v.tz[i] = torque.z;
+}
+
+} // namespace dustgrow

@@ -1,0 +1,286 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// dustgrow_gpu_check (run by tools/gpu-check): the batched engine's parity
+// checks and benchmark.
+//
+//   dustgrow_gpu_check OUTDIR [--host-only] [--quick]
+//
+// Parity: batches of 1, 7 and 64 systems of mixed sizes, radii and profiles
+// stepped by the host back end and by the CUDA back end must agree bit for
+// bit (positions, velocities, spins, forces, torques, history), after 1 step
+// (the pair forces) and after 200. With --host-only (no GPU) the same
+// batches are compared with each system stepped alone on the host. Any
+// difference: the first one is printed and the exit status is 1.
+//
+// Benchmark: system-steps per second of the batched engine for B = 1, 32,
+// 256, 1024 systems of N = 30, 100, 300 monomers (paper profile, compact
+// clusters), host back end and CUDA back end, against one core of the CPU
+// production path (System) in the same run; cells whose host run would take
+// too long are left out.
+//
+// Writes OUTDIR/parity.log, OUTDIR/benchmark.json and OUTDIR/table.md, and
+// prints the table last.
+#include "dustgrow/config.hpp"
+#include "dustgrow/dem/batch_engine.hpp"
+#include "dustgrow/dem/system.hpp"
+#include "dustgrow/physics/parameters.hpp"
+#include "dustgrow/physics/stiffness.hpp"
+
+#if DUSTGROW_HAVE_CUDA
+#include "dustgrow/dem/batch_cuda.hpp"
+#endif
+
+#include "clusters.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace dustgrow;
+using Clock = std::chrono::steady_clock;
+
+struct System0 {
+    ParticleState state;
+    PairCoefficients coefficients;
+    double dt_s;
+};
+
+System0 cluster(std::size_t n, std::uint64_t seed, bool lognormal, double cutoff) {
+    System0 s;
+    s.state = testing::random_cluster(n, seed, lognormal, 2e-2, 30.0);
+    const auto [r_min, r_max] = s.state.radius_range();
+    const PhysicsParameters p = paper_profile();
+    const StiffnessAndStep k = stiffness_and_step(p, r_min, r_max, 30.0);
+    s.coefficients = pair_coefficients(p, k);
+    s.coefficients.vdw_cutoff_radii = cutoff;
+    s.dt_s = k.dt_s;
+    return s;
+}
+
+std::vector<System0> mixed(std::size_t count, std::uint64_t seed) {
+    std::vector<System0> out;
+    for (std::size_t k = 0; k < count; ++k) {
+        out.push_back(
+            cluster(2 + (k * 7 + seed) % 29, seed * 1000 + k, k % 2 == 1, k % 3 == 0 ? 3.0 : 0.0));
+    }
+    return out;
+}
+
+BatchEngine batch_of(const std::vector<System0>& systems) {
+    BatchEngine engine;
+    for (const System0& s : systems) {
+        engine.add(s.state, s.coefficients, s.dt_s);
+    }
+    return engine;
+}
+
+/// The first difference between two engines' systems, or empty.
+std::string first_difference(const BatchEngine& a, const BatchEngine& b, std::uint32_t sa,
+                             std::uint32_t sb) {
+    const ParticleState x = a.particles(sa);
+    const ParticleState y = b.particles(sb);
+    const AlignedVector ParticleState::*columns[] = {
+        &ParticleState::x,  &ParticleState::y,  &ParticleState::z,  &ParticleState::vx,
+        &ParticleState::vy, &ParticleState::vz, &ParticleState::wx, &ParticleState::wy,
+        &ParticleState::wz, &ParticleState::fx, &ParticleState::fy, &ParticleState::fz,
+        &ParticleState::tx, &ParticleState::ty, &ParticleState::tz};
+    const char* names[] = {"x",  "y",  "z",  "vx", "vy", "vz", "wx", "wy",
+                           "wz", "fx", "fy", "fz", "tx", "ty", "tz"};
+    for (std::size_t c = 0; c < 15; ++c) {
+        const AlignedVector& u = x.*columns[c];
+        const AlignedVector& v = y.*columns[c];
+        for (std::size_t i = 0; i < u.size(); ++i) {
+            if (std::memcmp(&u[i], &v[i], sizeof(double)) != 0) {
+                char text[160];
+                std::snprintf(text, sizeof text, "%s of monomer %zu: %.17g against %.17g", names[c],
+                              i, u[i], v[i]);
+                return text;
+            }
+        }
+    }
+    const ContactList p = a.contacts(sa);
+    const ContactList q = b.contacts(sb);
+    if (p.size() != q.size()) {
+        return "contact count " + std::to_string(p.size()) + " against " + std::to_string(q.size());
+    }
+    for (std::size_t k = 0; k < p.size(); ++k) {
+        if (p[k].a != q[k].a || p[k].b != q[k].b ||
+            std::memcmp(&p[k].distance_cm, &q[k].distance_cm, sizeof(double)) != 0) {
+            return "contact " + std::to_string(k);
+        }
+    }
+    return {};
+}
+
+double seconds(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    if (argc < 2 || std::strcmp(argv[1], "--help") == 0) {
+        std::fprintf(stderr, "usage: dustgrow_gpu_check OUTDIR [--host-only] [--quick]\n");
+        return 2;
+    }
+    const std::string out = argv[1];
+    bool host_only = !DUSTGROW_HAVE_CUDA;
+    bool quick = false;
+    for (int k = 2; k < argc; ++k) {
+        host_only = host_only || std::strcmp(argv[k], "--host-only") == 0;
+        quick = quick || std::strcmp(argv[k], "--quick") == 0;
+    }
+#if DUSTGROW_HAVE_CUDA
+    if (!host_only) {
+        std::string why;
+        if (!cuda_device_available(why)) {
+            std::fprintf(stderr,
+                         "dustgrow_gpu_check: %s (give --host-only to check the host "
+                         "half alone)\n",
+                         why.c_str());
+            return 2;
+        }
+    }
+#endif
+    std::ofstream log(out + "/parity.log");
+    if (!log) {
+        std::fprintf(stderr, "dustgrow_gpu_check: cannot write %s/parity.log\n", out.c_str());
+        return 2;
+    }
+    const char* against = host_only ? "each system stepped alone (host)" : "the CUDA back end";
+    log << "parity: the host back end against " << against << "\n";
+    int failures = 0;
+    for (const std::size_t count : {std::size_t{1}, std::size_t{7}, std::size_t{64}}) {
+        for (const std::uint64_t steps : {std::uint64_t{1}, std::uint64_t{quick ? 50u : 200u}}) {
+            const std::vector<System0> systems = mixed(count, count);
+            BatchEngine host = batch_of(systems);
+            host.step(steps);
+            std::string difference;
+            std::uint32_t where = 0;
+            if (host_only) {
+                for (std::uint32_t s = 0; s < systems.size() && difference.empty(); ++s) {
+                    BatchEngine alone = batch_of({systems[s]});
+                    alone.step(steps);
+                    difference = first_difference(host, alone, s, 0);
+                    where = s;
+                }
+            } else {
+#if DUSTGROW_HAVE_CUDA
+                BatchEngine device = batch_of(systems);
+                if (std::string error = cuda_step(device, steps); !error.empty()) {
+                    difference = "CUDA: " + error;
+                }
+                for (std::uint32_t s = 0; s < systems.size() && difference.empty(); ++s) {
+                    difference = first_difference(host, device, s, s);
+                    where = s;
+                }
+#endif
+            }
+            log << "B = " << count << ", " << steps << " steps: "
+                << (difference.empty()
+                        ? "same bits"
+                        : "system " + std::to_string(where) + " differs: " + difference)
+                << "\n";
+            if (!difference.empty()) {
+                std::fprintf(stderr, "PARITY FAILED: B = %zu, %llu steps, system %u: %s\n", count,
+                             static_cast<unsigned long long>(steps), where, difference.c_str());
+                ++failures;
+            }
+        }
+    }
+    log.close();
+
+    // Benchmark: system-steps per second.
+    std::ostringstream json;
+    std::ostringstream table;
+    table << "| N | B | CPU System (1 core) | host batch | CUDA batch | CUDA / CPU |\n"
+          << "|---|---|---|---|---|---|\n";
+    json << "[";
+    bool first_row = true;
+    const std::vector<std::size_t> sizes =
+        quick ? std::vector<std::size_t>{30} : std::vector<std::size_t>{30, 100, 300};
+    const std::vector<std::uint32_t> batches =
+        quick ? std::vector<std::uint32_t>{1, 4} : std::vector<std::uint32_t>{1, 32, 256, 1024};
+    const double budget_s = quick ? 0.2 : 1.0;
+    for (const std::size_t n : sizes) {
+        const System0 one = cluster(n, 7, false, 0.0);
+        double cpu_rate = 0.0;
+        {
+            System system(one.state, one.coefficients, one.dt_s);
+            std::uint64_t steps = 0;
+            const Clock::time_point start = Clock::now();
+            while (seconds(start) < budget_s) {
+                for (int k = 0; k < 10; ++k) {
+                    system.step();
+                }
+                steps += 10;
+            }
+            cpu_rate = static_cast<double>(steps) / seconds(start);
+        }
+        for (const std::uint32_t b : batches) {
+            std::vector<System0> systems(b, one);
+            // The host back end: left out where one step of the batch would take over 2 s.
+            double host_rate = 0.0;
+            const double pair_evaluations = static_cast<double>(b) * n * (n - 1);
+            if (pair_evaluations < 2e7 || quick) {
+                BatchEngine engine = batch_of(systems);
+                std::uint64_t steps = 0;
+                const Clock::time_point start = Clock::now();
+                while (seconds(start) < budget_s || steps == 0) {
+                    engine.step(1);
+                    ++steps;
+                }
+                host_rate = static_cast<double>(steps) * b / seconds(start);
+            }
+            double cuda_rate = 0.0;
+#if DUSTGROW_HAVE_CUDA
+            if (!host_only) {
+                BatchEngine engine = batch_of(systems);
+                cuda_step(engine, 1); // warm-up
+                std::uint64_t steps = 0;
+                std::uint64_t chunk = 10;
+                const Clock::time_point start = Clock::now();
+                while (seconds(start) < budget_s) {
+                    if (std::string error = cuda_step(engine, chunk); !error.empty()) {
+                        std::fprintf(stderr, "CUDA: %s\n", error.c_str());
+                        return 1;
+                    }
+                    steps += chunk;
+                    chunk *= 2;
+                }
+                cuda_rate = static_cast<double>(steps) * b / seconds(start);
+            }
+#endif
+            const auto cell = [](double rate) {
+                char text[32];
+                std::snprintf(text, sizeof text, "%.3g", rate);
+                return rate > 0.0 ? std::string(text) : std::string("—");
+            };
+            char ratio[32] = "—";
+            if (cuda_rate > 0.0) {
+                std::snprintf(ratio, sizeof ratio, "%.3g×", cuda_rate / cpu_rate);
+            }
+            table << "| " << n << " | " << b << " | " << cell(cpu_rate) << " | " << cell(host_rate)
+                  << " | " << cell(cuda_rate) << " | " << ratio << " |\n";
+            json << (first_row ? "" : ",") << "\n {\"n\": " << n << ", \"b\": " << b
+                 << ", \"cpu_system_steps_per_s\": " << cpu_rate
+                 << ", \"host_system_steps_per_s\": " << host_rate
+                 << ", \"cuda_system_steps_per_s\": " << cuda_rate << "}";
+            first_row = false;
+        }
+    }
+    json << "\n]\n";
+    std::ofstream(out + "/benchmark.json") << json.str();
+    const std::string heading =
+        std::string("System-steps per second (paper profile, compact clusters; ") +
+        (host_only ? "no CUDA back end in this run" : "CUDA back end on this GPU") +
+        "). Parity: " + (failures == 0 ? "every batch the same bits" : "FAILED") + ".\n\n";
+    std::ofstream(out + "/table.md") << heading << table.str();
+    std::printf("%s%s", heading.c_str(), table.str().c_str());
+    return failures == 0 ? 0 : 1;
+}
