@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -138,33 +139,73 @@ struct CollisionRun {
     ContactList contacts;
 };
 
-/// Integrates one placed collision: the approach (not counted; with the
-/// rigid approach on, its far part on the far field's step), then
-/// settle_time_s after the projectile's first contact (§6.2.6).
-CollisionRun run_collision(std::uint32_t index, ParticleState particles, const ContactList& history,
-                           const PhysicsParameters& physics, double speed_cm_s, double dt_divisor,
-                           double miss_distance_cm, double approach_limit_s,
-                           const GrowthControl& control, bool announce) {
+/// One placed collision's integration as a resumable state machine: the
+/// approach (not counted; with the rigid approach on, its far part on the far
+/// field's step, done when the integration is set up), then settle_time_s
+/// after the projectile's first contact (§6.2.6). advance(M) takes at most M
+/// steps and says whether the run has ended, so that an engine can hold many
+/// collisions in flight; however the steps are split, the run is the same, bit
+/// for bit (GrowthControl::advance_steps; tested).
+class CollisionIntegration {
+public:
+    CollisionIntegration(std::uint32_t index, ParticleState particles, const ContactList& history,
+                         const PhysicsParameters& physics, double speed_cm_s, double dt_divisor,
+                         double miss_distance_cm, double approach_limit_s,
+                         const GrowthControl& control, bool announce);
+
+    /// Takes at most max_steps steps; true once the run has ended (result()).
+    bool advance(std::uint64_t max_steps);
+    CollisionRun& result() { return run_; }
+
+private:
+    /// Ends the run after its last step: the end checks and the state.
+    void finish();
+
+    CollisionRun run_;
+    bool ended_ = false;
+    const PhysicsParameters& physics_;
+    const GrowthControl& control_;
+    double miss_distance_cm_ = 0.0;
+    std::uint32_t projectile_ = 0;
+    std::optional<System> system_;
+    std::optional<FailureWatch> watch_;
+    std::optional<SettleRule> early_end_;
+    std::uint64_t settle_steps_ = 0;
+    std::uint64_t approach_steps_ = 0;
+    bool touched_ = false;
+    Vec3 at_contact_; // the projectile relative to the system's centre of mass
+};
+
+CollisionIntegration::CollisionIntegration(std::uint32_t index, ParticleState particles,
+                                           const ContactList& history,
+                                           const PhysicsParameters& physics, double speed_cm_s,
+                                           double dt_divisor, double miss_distance_cm,
+                                           double approach_limit_s, const GrowthControl& control,
+                                           bool announce)
+    : physics_(physics)
+    , control_(control)
+    , miss_distance_cm_(miss_distance_cm) {
     const auto [r_min, r_max] = particles.radius_range();
     StiffnessAndStep springs =
         stiffness_and_step(physics, r_min, r_max, reference_speed_cm_s(speed_cm_s));
     const double dt = springs.dt_s / dt_divisor;
-    CollisionRun run;
-    run.dt_s = dt;
+    run_.dt_s = dt;
     if (physics.rigid_approach_radii > 0.0) {
         const RigidApproach rigid =
             rigid_approach(particles, physics,
                            {physics.rigid_approach_radii, dt, miss_distance_cm, approach_limit_s},
                            [&] { return stop_requested(control); });
-        run.rigid_steps = rigid.steps;
-        run.rigid_time_s = rigid.time_s;
+        run_.rigid_steps = rigid.steps;
+        run_.rigid_time_s = rigid.time_s;
         if (rigid.end == RigidApproachEnd::stopped) {
-            run.end = RunEnd::stopped;
-            return run;
+            run_.end = RunEnd::stopped;
+            ended_ = true;
+            return;
         }
         if (rigid.end == RigidApproachEnd::missed) {
-            run.end = RunEnd::missed;
-            return run;
+            run_.end = RunEnd::missed;
+            ended_ = true;
+            return;
         }
         approach_limit_s -= rigid.time_s;
     }
@@ -177,82 +218,112 @@ CollisionRun run_collision(std::uint32_t index, ParticleState particles, const C
                                         std::ceil(physics.settle_time_s / dt))) +
                                     " steps, the whole run at most " + std::to_string(planned));
     }
-    const auto projectile = static_cast<std::uint32_t>(particles.size() - 1);
+    projectile_ = static_cast<std::uint32_t>(particles.size() - 1);
     PairCoefficients coefficients = pair_coefficients(physics, springs);
-    coefficients.exact_index = projectile; // the free projectile's pairs are never culled
-    System system(std::move(particles), coefficients, dt, control.force_loop, history);
-    system.prepare();
-    FailureWatch watch(system, physics);
-    const auto settle_steps = static_cast<std::uint64_t>(std::ceil(physics.settle_time_s / dt));
-    const auto approach_steps = static_cast<std::uint64_t>(std::ceil(approach_limit_s / dt));
+    coefficients.exact_index = projectile_; // the free projectile's pairs are never culled
+    system_.emplace(std::move(particles), coefficients, dt, control.force_loop, history);
+    system_->prepare();
+    watch_.emplace(*system_, physics);
+    settle_steps_ = static_cast<std::uint64_t>(std::ceil(physics.settle_time_s / dt));
+    approach_steps_ = static_cast<std::uint64_t>(std::ceil(approach_limit_s / dt));
+    early_end_.emplace(physics, r_min, dt); // off in the paper profile
+}
 
-    bool touched = false;
-    Vec3 at_contact; // the projectile relative to the system's centre of mass
+bool CollisionIntegration::advance(std::uint64_t max_steps) {
+    if (ended_) {
+        return true;
+    }
+    System& system = *system_;
     const auto relative_position = [&] {
         const ParticleState& p = system.particles();
-        return p.position(projectile) - centre_of_mass(p);
+        return p.position(projectile_) - centre_of_mass(p);
     };
-    SettleRule early_end(physics, r_min, dt); // off in the paper profile
-    while (true) {
+    for (std::uint64_t taken = 0; taken < max_steps; ++taken) {
         system.step();
         const std::uint64_t step = system.steps();
-        if (std::string failure = watch.check(system); !failure.empty()) {
-            run.end = RunEnd::failed;
-            run.failure = "step " + std::to_string(step) + ": " + failure;
-            run.steps = step;
-            return run;
+        if (std::string failure = watch_->check(system); !failure.empty()) {
+            run_.end = RunEnd::failed;
+            run_.failure = "step " + std::to_string(step) + ": " + failure;
+            run_.steps = step;
+            ended_ = true;
+            return true;
         }
         const bool settled_early =
-            early_end.enabled() &&
-            early_end.settled(step, system.particles(), system.contacts(), projectile);
-        if (!touched) {
+            early_end_->enabled() &&
+            early_end_->settled(step, system.particles(), system.contacts(), projectile_);
+        if (!touched_) {
             for (const Contact& c : system.contacts()) {
-                if (c.b == projectile) {
-                    touched = true;
-                    run.first_contact_step = step;
-                    at_contact = relative_position();
+                if (c.b == projectile_) {
+                    touched_ = true;
+                    run_.first_contact_step = step;
+                    at_contact_ = relative_position();
                     break;
                 }
             }
         }
-        if (touched) {
-            if (step - run.first_contact_step >= settle_steps || settled_early) {
-                break;
+        if (touched_) {
+            if (step - run_.first_contact_step >= settle_steps_ || settled_early) {
+                run_.contact_travel_cm = norm(relative_position() - at_contact_);
+                finish();
+                return true;
             }
         } else if (step % 64 == 0) {
             // A miss: the projectile recedes past the miss distance from the
             // target's centre of mass before any contact, or never arrives.
             const ParticleState& p = system.particles();
-            const double distance = norm(p.position(projectile) - centre_of_mass(p, projectile));
-            if (distance > miss_distance_cm || step >= approach_steps) {
-                run.end = RunEnd::missed;
-                run.steps = step;
-                return run;
+            const double distance = norm(p.position(projectile_) - centre_of_mass(p, projectile_));
+            if (distance > miss_distance_cm_ || step >= approach_steps_) {
+                run_.end = RunEnd::missed;
+                run_.steps = step;
+                ended_ = true;
+                return true;
             }
         }
-        if (step % 1024 == 0 && stop_requested(control)) {
-            run.end = RunEnd::stopped;
-            return run;
+        if (step % 1024 == 0 && stop_requested(control_)) {
+            run_.end = RunEnd::stopped;
+            ended_ = true;
+            return true;
         }
     }
-    run.steps = system.steps();
-    run.contact_travel_cm = norm(relative_position() - at_contact);
-    if (std::string failure = watch.check_energy(system); !failure.empty()) {
-        run.end = RunEnd::failed;
-        run.failure = "end: " + failure;
-        return run;
+    return false;
+}
+
+void CollisionIntegration::finish() {
+    ended_ = true;
+    System& system = *system_;
+    run_.steps = system.steps();
+    if (std::string failure = watch_->check_energy(system); !failure.empty()) {
+        run_.end = RunEnd::failed;
+        run_.failure = "end: " + failure;
+        return;
     }
     if (!system.all_finite()) {
-        run.end = RunEnd::failed;
-        run.failure = "end: a position, velocity or spin is not finite";
-        return run;
+        run_.end = RunEnd::failed;
+        run_.failure = "end: a position, velocity or spin is not finite";
+        return;
     }
-    run.energy_change_erg = watch.energy_change();
-    run.energy_rise_erg = watch.energy().largest_rise_erg;
-    run.energy_window_rise_erg = watch.energy().largest_window_rise_erg;
-    run.particles = system.particles();
-    run.contacts = system.contacts();
-    return run;
+    run_.energy_change_erg = watch_->energy_change();
+    run_.energy_rise_erg = watch_->energy().largest_rise_erg;
+    run_.energy_window_rise_erg = watch_->energy().largest_window_rise_erg;
+    run_.particles = system.particles();
+    run_.contacts = system.contacts();
+}
+
+/// Integrates one placed collision to its end, GrowthControl::advance_steps
+/// steps at a time (0: all at once).
+CollisionRun run_collision(std::uint32_t index, ParticleState particles, const ContactList& history,
+                           const PhysicsParameters& physics, double speed_cm_s, double dt_divisor,
+                           double miss_distance_cm, double approach_limit_s,
+                           const GrowthControl& control, bool announce) {
+    CollisionIntegration integration(index, std::move(particles), history, physics, speed_cm_s,
+                                     dt_divisor, miss_distance_cm, approach_limit_s, control,
+                                     announce);
+    const std::uint64_t chunk = control.advance_steps == 0
+                                    ? std::numeric_limits<std::uint64_t>::max()
+                                    : control.advance_steps;
+    while (!integration.advance(chunk)) {
+    }
+    return std::move(integration.result());
 }
 
 /// One collision of §6.2: returns false if asked to stop before it finished

@@ -212,6 +212,26 @@ TEST_P(GrowthProfiles, ResultsDependOnTheSeedOnlyNotOnThreads) {
     EXPECT_NE(c.collisions[0].speed_cm_s, a.collisions[0].speed_cm_s);
 }
 
+// A collision's integration advanced a few steps at a time (the resumable
+// state machine an engine with many collisions in flight drives) is the
+// integration run in one go, bit for bit, for any split.
+TEST_P(GrowthProfiles, CollisionsAdvancedInChunksAreTheSame) {
+    GrowthParameters p = quick(GrowthMethod::collision, RadiusDistribution::lognormal, 30.0, 7, 5);
+    p.physics.settle_time_s = 1e-5;
+    apply_profile(p.physics, GetParam());
+    const GrowthState whole = grow(p, GrowthControl{});
+    std::uint64_t steps = 0;
+    for (const CollisionRecord& c : whole.collisions) {
+        steps += c.steps;
+    }
+    ASSERT_GT(steps, 5000u);
+    for (const std::uint64_t chunk : {std::uint64_t{1}, std::uint64_t{7}, std::uint64_t{1000}}) {
+        GrowthControl control;
+        control.advance_steps = chunk;
+        expect_identical(whole, grow(p, control));
+    }
+}
+
 // Stopped after K collisions, saved, read back and continued: bit-identical
 // to the uninterrupted growth. The same for a stop during the relaxation.
 TEST_P(GrowthProfiles, ResumeAfterAStopIsBitIdentical) {

@@ -170,6 +170,11 @@ struct GrowthControl {
     /// refused before it starts (InputError naming the numbers): what cannot
     /// finish. The stability cases of accuracy.md take at most ~3e8.
     std::uint64_t max_steps = default_max_steps;
+    /// A collision's integration advances this many steps at a time, each
+    /// advance a resumable state-machine call (0: all at once). The results
+    /// do not depend on it, bit for bit: the form an engine holding many
+    /// collisions in flight drives (issue 17).
+    std::uint64_t advance_steps = 0;
 };
 
 enum class GrowthStatus { complete, stopped };
