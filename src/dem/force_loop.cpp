@@ -72,8 +72,9 @@ void far_field_row(std::size_t count, double xi, double yi, double zi, double ri
                    const double* __restrict zj, const double* __restrict rj,
                    const double* __restrict r3j, double hamaker, double h_min, double cutoff,
                    double uniform_cutoff_squared, std::size_t first, std::uint32_t exact,
-                   double* __restrict near, double* __restrict reaction_x,
-                   double* __restrict reaction_y, double* __restrict reaction_z, Vec3& row_sum) {
+                   double* __restrict near, double* __restrict squared,
+                   double* __restrict reaction_x, double* __restrict reaction_y,
+                   double* __restrict reaction_z, Vec3& row_sum) {
     double sx[lanes] = {};
     double sy[lanes] = {};
     double sz[lanes] = {};
@@ -114,6 +115,7 @@ void far_field_row(std::size_t count, double xi, double yi, double zi, double ri
             sy[l] += p.fy;
             sz[l] += p.fz;
             near[k + l] = p.near;
+            squared[k + l] = p.distance_squared;
             reaction_x[k + l] -= p.fx;
             reaction_y[k + l] -= p.fy;
             reaction_z[k + l] -= p.fz;
@@ -125,6 +127,7 @@ void far_field_row(std::size_t count, double xi, double yi, double zi, double ri
         sy[l] += p.fy;
         sz[l] += p.fz;
         near[k] = p.near;
+        squared[k] = p.distance_squared;
         reaction_x[k] -= p.fx;
         reaction_y[k] -= p.fy;
         reaction_z[k] -= p.fz;
@@ -145,8 +148,9 @@ void far_field_list_row(const std::uint32_t* __restrict list, std::size_t count,
                         const double* __restrict z, const double* __restrict r,
                         const double* __restrict r3, double hamaker, double h_min, double cutoff,
                         bool row_exact, std::uint32_t exact, double* __restrict near,
-                        double* __restrict reaction_x, double* __restrict reaction_y,
-                        double* __restrict reaction_z, Vec3& row_sum) {
+                        double* __restrict squared, double* __restrict reaction_x,
+                        double* __restrict reaction_y, double* __restrict reaction_z,
+                        Vec3& row_sum) {
     double sx[lanes] = {};
     double sy[lanes] = {};
     double sz[lanes] = {};
@@ -165,6 +169,7 @@ void far_field_list_row(const std::uint32_t* __restrict list, std::size_t count,
         sy[l] += p.fy;
         sz[l] += p.fz;
         near[t] = p.near;
+        squared[t] = p.distance_squared;
         reaction_x[k] -= p.fx;
         reaction_y[k] -= p.fy;
         reaction_z[k] -= p.fz;
@@ -349,6 +354,7 @@ void ForceLoop::plan(std::size_t n) {
     }
     for (Scratch& s : scratch_) {
         s.near.resize(n);
+        s.squared.resize(n);
     }
     radius_cubed_.resize(n);
 }
@@ -411,14 +417,12 @@ void ForceLoop::update_neighbour_list(const ParticleState& state, const PairCoef
 }
 
 void ForceLoop::sort_near_pair(const ParticleState& state, std::uint32_t i, std::uint32_t j,
-                               ChunkWork& work) const {
-    // Touching as near_pair_forces() decides it: d² < (r_i + r_j)². Written
-    // to both lists, kept by one (no branch on the pair's values).
-    const double dx = state.x[j] - state.x[i];
-    const double dy = state.y[j] - state.y[i];
-    const double dz = state.z[j] - state.z[i];
+                               double distance_squared, ChunkWork& work) const {
+    // Touching as near_pair_forces() decides it: d² < (r_i + r_j)², d² as the
+    // row computed it (the same expression). Written to both lists, kept by
+    // one (no branch on the pair's values).
     const double radius_sum = state.radius_cm[i] + state.radius_cm[j];
-    const std::size_t touching = dx * dx + dy * dy + dz * dz < radius_sum * radius_sum ? 1 : 0;
+    const std::size_t touching = distance_squared < radius_sum * radius_sum ? 1 : 0;
     work.touching_a[work.touching_count] = i;
     work.touching_b[work.touching_count] = j;
     work.held_a[work.held_count] = i;
@@ -499,14 +503,15 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
                                state.radius_cm[i], radius_cubed_[i], state.x.data(), state.y.data(),
                                state.z.data(), state.radius_cm.data(), radius_cubed_.data(),
                                c.hamaker_erg, c.h_min_cm, c.vdw_cutoff_radii, i == c.exact_index,
-                               c.exact_index, scratch.near.data(), work.reaction_x.data() + offset,
-                               work.reaction_y.data() + offset, work.reaction_z.data() + offset,
-                               row_sum);
+                               c.exact_index, scratch.near.data(), scratch.squared.data(),
+                               work.reaction_x.data() + offset, work.reaction_y.data() + offset,
+                               work.reaction_z.data() + offset, row_sum);
             work.reaction_x[i - begin] += row_sum.x;
             work.reaction_y[i - begin] += row_sum.y;
             work.reaction_z[i - begin] += row_sum.z;
-            for_each_near(scratch.near.data(), listed,
-                          [&](std::size_t t) { sort_near_pair(state, row_i, list[t], work); });
+            for_each_near(scratch.near.data(), listed, [&](std::size_t t) {
+                sort_near_pair(state, row_i, list[t], scratch.squared[t], work);
+            });
             continue;
         }
         if (with_vdw) {
@@ -522,13 +527,13 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
                                                           : far_field_row<Mask::uniform, false>)
                                           : (exact_column ? far_field_row<Mask::general, true>
                                                           : far_field_row<Mask::general, false>);
-            row_function(row, state.x[i], state.y[i], state.z[i], state.radius_cm[i],
-                         radius_cubed_[i], state.x.data() + first, state.y.data() + first,
-                         state.z.data() + first, state.radius_cm.data() + first,
-                         radius_cubed_.data() + first, c.hamaker_erg, c.h_min_cm,
-                         c.vdw_cutoff_radii, uniform_cutoff_squared_, first, c.exact_index,
-                         scratch.near.data(), work.reaction_x.data() + offset,
-                         work.reaction_y.data() + offset, work.reaction_z.data() + offset, row_sum);
+            row_function(
+                row, state.x[i], state.y[i], state.z[i], state.radius_cm[i], radius_cubed_[i],
+                state.x.data() + first, state.y.data() + first, state.z.data() + first,
+                state.radius_cm.data() + first, radius_cubed_.data() + first, c.hamaker_erg,
+                c.h_min_cm, c.vdw_cutoff_radii, uniform_cutoff_squared_, first, c.exact_index,
+                scratch.near.data(), scratch.squared.data(), work.reaction_x.data() + offset,
+                work.reaction_y.data() + offset, work.reaction_z.data() + offset, row_sum);
             work.reaction_x[i - begin] += row_sum.x;
             work.reaction_y[i - begin] += row_sum.y;
             work.reaction_z[i - begin] += row_sum.z;
@@ -549,7 +554,8 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
             continue;
         }
         for_each_near(near, row, [&](std::size_t k) {
-            sort_near_pair(state, row_i, static_cast<std::uint32_t>(first + k), work);
+            sort_near_pair(state, row_i, static_cast<std::uint32_t>(first + k), scratch.squared[k],
+                           work);
         });
     }
 

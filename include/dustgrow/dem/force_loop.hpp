@@ -193,6 +193,7 @@ private:
     /// Per-thread row scratch.
     struct Scratch {
         AlignedVector near;
+        AlignedVector squared; ///< d² of each pair of the row (or list entry)
     };
 
     /// Verlet list of the culled far field: row i holds, in ascending order,
@@ -239,7 +240,7 @@ private:
                         std::size_t last) const;
     /// Appends near pair (i, j) to the chunk's touching or held pairs.
     void sort_near_pair(const ParticleState& state, std::uint32_t i, std::uint32_t j,
-                        ChunkWork& work) const;
+                        double distance_squared, ChunkWork& work) const;
     void evaluate_chunk(std::size_t chunk, const ParticleState& state,
                         const PairCoefficients& coefficients, const ContactList& previous,
                         HistoryStart start, Scratch& scratch);
