@@ -582,7 +582,7 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
                 const double sy = y[j] - y[i];
                 const double sz = z[j] - z[i];
                 const double inverse_distance = 1.0 / std::sqrt(sx * sx + sy * sy + sz * sz);
-                const double scale = held_force(i, j) * inverse_distance;
+                const double scale = held_force(t) * inverse_distance;
                 hx[t] = sx * scale;
                 hy[t] = sy * scale;
                 hz[t] = sz * scale;
@@ -591,12 +591,27 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
         // Two loops, so that the one-radius loop has no division for F(h_min).
         if (uniform_held_dyn_ > 0.0) {
             const double uniform_held = uniform_held_dyn_;
-            held_forces([uniform_held](std::uint32_t, std::uint32_t) { return uniform_held; });
+            held_forces([uniform_held](std::size_t) { return uniform_held; });
         } else {
-            held_forces([&](std::uint32_t i, std::uint32_t j) {
-                return vdw_force_dyn(r[i] + r[j], r[i] - r[j], r3[i] * r3[j], c.h_min_cm,
-                                     c.hamaker_erg, c.h_min_cm);
-            });
+            // Each pair's F(h_min), kept while the chunk holds the same pairs.
+            const bool same_held =
+                work.kept_held_valid && work.kept_held_a.size() == held &&
+                std::equal(work.kept_held_a.begin(), work.kept_held_a.end(), ia) &&
+                std::equal(work.kept_held_b.begin(), work.kept_held_b.end(), ib);
+            if (!same_held) {
+                work.kept_held_a.assign(ia, ia + held);
+                work.kept_held_b.assign(ib, ib + held);
+                work.kept_held_force.resize(held);
+                for (std::size_t t = 0; t < held; ++t) {
+                    const std::uint32_t i = ia[t];
+                    const std::uint32_t j = ib[t];
+                    work.kept_held_force[t] = vdw_force_dyn(r[i] + r[j], r[i] - r[j], r3[i] * r3[j],
+                                                            c.h_min_cm, c.hamaker_erg, c.h_min_cm);
+                }
+                work.kept_held_valid = true;
+            }
+            const double* kept = work.kept_held_force.data();
+            held_forces([kept](std::size_t t) { return kept[t]; });
         }
     }
 
@@ -708,13 +723,17 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
                          "(0, inf)");
     }
     plan(n);
-    // The kept contact constants hold for these radii, masses, A and h_min only.
+    // The kept contact constants (and the neighbour list) hold for these
+    // radii, masses, A and h_min only.
     if (kept_hamaker_ != c.hamaker_erg || kept_h_min_ != c.h_min_cm || kept_radius_.size() != n ||
         !std::equal(kept_radius_.begin(), kept_radius_.end(), state.radius_cm.begin()) ||
         !std::equal(kept_mass_.begin(), kept_mass_.end(), state.mass_g.begin())) {
         for (ChunkWork& work : chunks_) {
             work.kept_valid = false;
+            work.kept_held_valid = false;
         }
+        // The neighbour list's reach depends on the radii too.
+        list_.valid = false;
         kept_radius_.assign(state.radius_cm.begin(), state.radius_cm.end());
         kept_mass_.assign(state.mass_g.begin(), state.mass_g.end());
         kept_hamaker_ = c.hamaker_erg;

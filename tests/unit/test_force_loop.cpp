@@ -207,9 +207,14 @@ TEST(ForceLoop, KeptContactsGiveTheBitsOfAFullRebuildEveryEvaluation) {
                         s.y[i] = p.y;
                         s.z[i] = p.z;
                     }
-                    if (step == 100) { // a monomer changes: the kept constants must go
-                        s.radius_cm[3] *= 1.25;
-                        s.mass_g[3] *= 1.25 * 1.25 * 1.25;
+                    // A monomer changes: the kept constants must go, whether
+                    // or not the pairs change with it (at step 100 they do not).
+                    if (step == 100 || step == 150) {
+                        const double scale = step == 100 ? 1.0 + 1e-12 : 1.25;
+                        for (const std::size_t i : {std::size_t{3}, std::size_t{17}}) {
+                            s.radius_cm[i] *= scale;
+                            s.mass_g[i] *= scale * scale * scale;
+                        }
                     }
                     ParticleState fresh_state = s;
                     kept.compute(s, c, kept_previous, kept_next,

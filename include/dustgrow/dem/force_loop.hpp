@@ -189,6 +189,12 @@ private:
         bool kept_valid = false;
         std::uint64_t kept_rebuilds = 0;
         ConstantColumns kept_constants;
+        /// The held pairs kept likewise with their F(h_min) (radii not all
+        /// the same; with one radius it is one constant).
+        std::vector<std::uint32_t> kept_held_a;
+        std::vector<std::uint32_t> kept_held_b;
+        AlignedVector kept_held_force;
+        bool kept_held_valid = false;
     };
     /// Per-thread row scratch.
     struct Scratch {
