@@ -25,7 +25,11 @@
 #include "dustgrow/physics/parameters.hpp"
 #include "dustgrow/physics/stiffness.hpp"
 
-#if DUSTGROW_HAVE_CUDA
+// Set by tools/gpu/CMakeLists.txt where the CUDA back end is linked in.
+#ifndef DUSTGROW_GPU_CHECK_CUDA
+#define DUSTGROW_GPU_CHECK_CUDA 0
+#endif
+#if DUSTGROW_GPU_CHECK_CUDA
 #include "dustgrow/dem/batch_cuda.hpp"
 #endif
 
@@ -129,13 +133,13 @@ int main(int argc, char** argv) {
         return 2;
     }
     const std::string out = argv[1];
-    bool host_only = !DUSTGROW_HAVE_CUDA;
+    bool host_only = !DUSTGROW_GPU_CHECK_CUDA;
     bool quick = false;
     for (int k = 2; k < argc; ++k) {
         host_only = host_only || std::strcmp(argv[k], "--host-only") == 0;
         quick = quick || std::strcmp(argv[k], "--quick") == 0;
     }
-#if DUSTGROW_HAVE_CUDA
+#if DUSTGROW_GPU_CHECK_CUDA
     if (!host_only) {
         std::string why;
         if (!cuda_device_available(why)) {
@@ -170,7 +174,7 @@ int main(int argc, char** argv) {
                     where = s;
                 }
             } else {
-#if DUSTGROW_HAVE_CUDA
+#if DUSTGROW_GPU_CHECK_CUDA
                 BatchEngine device = batch_of(systems);
                 if (std::string error = cuda_step(device, steps); !error.empty()) {
                     difference = "CUDA: " + error;
@@ -238,7 +242,7 @@ int main(int argc, char** argv) {
                 host_rate = static_cast<double>(steps) * b / seconds(start);
             }
             double cuda_rate = 0.0;
-#if DUSTGROW_HAVE_CUDA
+#if DUSTGROW_GPU_CHECK_CUDA
             if (!host_only) {
                 BatchEngine engine = batch_of(systems);
                 cuda_step(engine, 1); // warm-up
