@@ -66,6 +66,13 @@ std::uint32_t BatchEngine::add(const ParticleState& p, PairCoefficients coeffici
     return s;
 }
 
+void BatchEngine::require_system(std::uint32_t s) const {
+    if (s >= systems()) {
+        throw InputError("batch system", std::to_string(s),
+                         "[0, " + std::to_string(systems()) + ")");
+    }
+}
+
 BatchView BatchEngine::view() {
     BatchView v;
     v.systems = systems();
@@ -109,10 +116,7 @@ void BatchEngine::evaluate(std::uint32_t s, BatchHistory history) {
 }
 
 void BatchEngine::step_system(std::uint32_t s, std::uint64_t steps) {
-    if (s >= systems()) {
-        throw InputError("batch system", std::to_string(s),
-                         "[0, " + std::to_string(systems()) + ")");
-    }
+    require_system(s);
     const BatchView v = view();
     const std::uint32_t begin = offset_[s];
     const std::uint32_t end = offset_[s + 1];
@@ -136,10 +140,7 @@ void BatchEngine::step(std::uint64_t steps) {
 }
 
 ParticleState BatchEngine::particles(std::uint32_t s) const {
-    if (s >= systems()) {
-        throw InputError("batch system", std::to_string(s),
-                         "[0, " + std::to_string(systems()) + ")");
-    }
+    require_system(s);
     const auto begin = static_cast<std::ptrdiff_t>(offset_[s]);
     const auto end = static_cast<std::ptrdiff_t>(offset_[s + 1]);
     const auto slice = [&](const AlignedVector& from) {
@@ -168,10 +169,7 @@ ParticleState BatchEngine::particles(std::uint32_t s) const {
 }
 
 ContactList BatchEngine::contacts(std::uint32_t s) const {
-    if (s >= systems()) {
-        throw InputError("batch system", std::to_string(s),
-                         "[0, " + std::to_string(systems()) + ")");
-    }
+    require_system(s);
     const std::uint32_t parity = static_cast<std::uint32_t>(evaluations_[s] & 1u);
     ContactList out;
     const std::uint32_t begin = offset_[s];

@@ -286,6 +286,15 @@ void evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::
     }
 }
 
+/// Whether the kept pairs (kept_a[t], kept_b[t]) are exactly the `count`
+/// pairs (a[t], b[t]) an evaluation found.
+bool same_pairs_as(const std::vector<std::uint32_t>& kept_a,
+                   const std::vector<std::uint32_t>& kept_b, const std::uint32_t* a,
+                   const std::uint32_t* b, std::size_t count) {
+    return kept_a.size() == count && std::equal(kept_a.begin(), kept_a.end(), a) &&
+           std::equal(kept_b.begin(), kept_b.end(), b);
+}
+
 bool before(const Contact& c, std::uint32_t a, std::uint32_t b) {
     return c.a < a || (c.a == a && c.b < b);
 }
@@ -594,10 +603,8 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
             held_forces([uniform_held](std::size_t) { return uniform_held; });
         } else {
             // Each pair's F(h_min), kept while the chunk holds the same pairs.
-            const bool same_held =
-                work.kept_held_valid && work.kept_held_a.size() == held &&
-                std::equal(work.kept_held_a.begin(), work.kept_held_a.end(), ia) &&
-                std::equal(work.kept_held_b.begin(), work.kept_held_b.end(), ib);
+            const bool same_held = work.kept_held_valid &&
+                                   same_pairs_as(work.kept_held_a, work.kept_held_b, ia, ib, held);
             if (!same_held) {
                 work.kept_held_a.assign(ia, ia + held);
                 work.kept_held_b.assign(ib, ib + held);
@@ -620,9 +627,8 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
     // keeps both from its last evaluation while it touches the same pairs.
     const std::size_t count = work.touching_count;
     const bool same_pairs =
-        work.kept_valid && work.kept_a.size() == count &&
-        std::equal(work.kept_a.begin(), work.kept_a.end(), work.touching_a.begin()) &&
-        std::equal(work.kept_b.begin(), work.kept_b.end(), work.touching_b.begin());
+        work.kept_valid && same_pairs_as(work.kept_a, work.kept_b, work.touching_a.data(),
+                                         work.touching_b.data(), count);
     if (start == HistoryStart::continued && same_pairs) {
         // `previous` holds, for these pairs, the distances the last
         // evaluation wrote into its output column: take that column as it is.

@@ -71,6 +71,8 @@ public:
 
 private:
     void evaluate(std::uint32_t s, BatchHistory history);
+    /// Throws InputError unless s names a system.
+    void require_system(std::uint32_t s) const;
 
     std::uint32_t slots_;
     std::vector<std::uint32_t> offset_{0};
