@@ -40,6 +40,7 @@ add_library(dustgrow_growth STATIC
     growth/approach.cpp
     growth/rigid_approach.cpp
     growth/failure_watch.cpp
+    growth/batch_collisions.cpp
     growth/growth.cpp)
 target_link_libraries(dustgrow_growth PUBLIC dustgrow_dem PRIVATE Eigen3::Eigen)
 
@@ -121,6 +122,18 @@ if(DUSTGROW_HAVE_CUDA)
     foreach(target dustgrow_cuda_kernel_check dustgrow_cuda_engine)
         target_compile_options(${target} PRIVATE -fmad=false)
     endforeach()
+    # The growth layer runs collisions on it (`--engine cuda`) where the CUDA
+    # runtime library is there to link; otherwise that engine says it was
+    # built without CUDA.
+    find_package(CUDAToolkit QUIET)
+    if(CUDAToolkit_FOUND)
+        target_sources(dustgrow_growth PRIVATE $<TARGET_OBJECTS:dustgrow_cuda_engine>)
+        target_link_libraries(dustgrow_growth PRIVATE CUDA::cudart)
+        set_source_files_properties(growth/batch_collisions.cpp PROPERTIES
+            COMPILE_DEFINITIONS DUSTGROW_BATCH_CUDA=1)
+    else()
+        message(STATUS "CUDA runtime library not found: `--engine cuda` is not built")
+    endif()
 endif()
 
 # The sbatch template, compiled in (slurm/campaign.sbatch.in).

@@ -6,6 +6,7 @@
 #include "dustgrow/archive/aggregate_file.hpp"
 #include "dustgrow/core/text.hpp"
 #include "dustgrow/core/time.hpp"
+#include "dustgrow/growth/batch_backend.hpp"
 #include "dustgrow/growth/growth.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -36,6 +37,7 @@ struct GrowOptions {
     std::string method = "collision";
     std::string distribution = "constant";
     std::string profile = "paper";
+    std::string engine = "cpu";
     std::string out;
     int threads = 1;
     bool no_relax = false;
@@ -62,6 +64,7 @@ const std::map<std::string, std::string>& option_names() {
         {"max_steps", "--max-steps"},
         {"from", "--from"},
         {"frame", "--frame"},
+        {"engine", "--engine"},
     };
     return names;
 }
@@ -101,6 +104,17 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
         return exit_bad_input;
     }
     resolve_profile(cmd, o.profile, p.physics);
+    // cpu: the CPU force loop; batched: the batched engine on the host; cuda:
+    // the batched engine on the GPU (the same physics as batched, bit for bit).
+    p.physics.engine = o.engine == "cpu" ? Engine::cpu : Engine::batched;
+    const BatchBackend backend = o.engine == "cuda" ? BatchBackend::cuda : BatchBackend::host;
+    if (std::string why; !batch_backend_available(backend, why)) {
+        std::fprintf(stderr,
+                     "%s: --engine cuda: %s; use --engine batched for the same results "
+                     "on the CPU\n",
+                     name.c_str(), why.c_str());
+        return exit_bad_input;
+    }
     validate(p);
     if (o.threads < 1) {
         throw InputError("threads", std::to_string(o.threads), "[1, inf)");
@@ -188,11 +202,12 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
         const PhysicsParameters& k = state.parameters.physics;
         spdlog::info("profile {}: dt_factor {}, settle_energy_fraction {}, min_contact_time_s {}, "
                      "stable_time_s {}, vdw_cutoff_radii {}, approach_tolerance {}, "
-                     "rigid_approach_radii {}; model revision {}, {} hysteresis, {} friction",
+                     "rigid_approach_radii {}; model revision {}, {} hysteresis, {} friction; "
+                     "engine {} ({})",
                      profile_name(k), k.dt_factor, k.settle_energy_fraction, k.min_contact_time_s,
                      k.stable_time_s, k.vdw_cutoff_radii, k.approach_tolerance,
                      k.rigid_approach_radii, k.model_revision, to_string(k.hysteresis),
-                     to_string(k.friction));
+                     to_string(k.friction), to_string(k.engine), to_string(backend));
     }
     RunProvenance provenance;
     provenance.threads = o.threads;
@@ -213,6 +228,7 @@ int run_grow(GrowOptions& o, const CLI::App& cmd) {
     const std::uint32_t done_at_start = static_cast<std::uint32_t>(state.collisions.size());
     GrowthControl control;
     control.force_loop.threads = o.threads;
+    control.batch_backend = backend;
     control.checkpoint_every = o.checkpoint_every;
     control.relax_checkpoint_interval_s = o.checkpoint_interval_s;
     if (cmd.count("--stop-after-collisions") > 0) {
@@ -368,6 +384,14 @@ CommandAction add_grow_command(CLI::App& app) {
         ->required();
     add_physics_options(*cmd, p.physics);
     add_profile_option(*cmd, o.profile);
+    cmd->add_option("--engine", o.engine,
+                    "what integrates the collisions: cpu (the CPU force loop), batched (the "
+                    "batched engine's own association of the force sums, on the CPU) or cuda "
+                    "(the batched engine on the GPU: batched's results bit for bit; exit 2 "
+                    "without a usable GPU). batched and cuda are one physics setting, part of "
+                    "the growth's identity; the final relaxation runs on the CPU loop")
+        ->check(CLI::IsMember({"cpu", "batched", "cuda"}))
+        ->capture_default_str();
     cmd->add_option("--settle-time-s", p.physics.settle_time_s,
                     "simulated time per collision after first contact (s)")
         ->capture_default_str();

@@ -125,6 +125,7 @@ void write_parameters(const hdf5::File& f, const GrowthParameters& p) {
     hdf5::set_attribute(f, g, "rigid_approach_radii", x.rigid_approach_radii);
     hdf5::set_attribute(f, g, "hysteresis", std::string(to_string(x.hysteresis)));
     hdf5::set_attribute(f, g, "friction", std::string(to_string(x.friction)));
+    hdf5::set_attribute(f, g, "engine", std::string(to_string(x.engine)));
     hdf5::set_attribute(f, g, "model_revision", static_cast<std::uint64_t>(x.model_revision));
     hdf5::set_attribute(f, g, "profile", std::string(profile_name(x)));
     hdf5::set_attribute(f, g, "canonical_text", canonical_text(p));
@@ -183,6 +184,9 @@ GrowthParameters read_parameters(const hdf5::File& f) {
         }
         if (hdf5::has_attribute(f, g, "friction")) {
             x.friction = parse_friction(hdf5::get_string(f, g, "friction"));
+        }
+        if (hdf5::has_attribute(f, g, "engine")) { // files before it: the CPU loop's
+            x.engine = parse_engine(hdf5::get_string(f, g, "engine"));
         }
     } catch (const InputError& e) {
         throw ArchiveError(f.path + ": /parameters: " + e.what());

@@ -484,7 +484,7 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
     if (table == nullptr) {
         return;
     }
-    std::vector<std::string_view> keys = {"profile", "hysteresis", "friction"};
+    std::vector<std::string_view> keys = {"profile", "hysteresis", "friction", "engine"};
     for (const PhysicsField& f : physics_fields) {
         keys.push_back(f.name);
     }
@@ -508,6 +508,11 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
     if (const toml::node* node = table->get("friction")) {
         constexpr std::string_view forms[] = {"clamped", "literal"};
         m.physics.friction = parse_friction(forms[in.choice(*node, "physics.friction", forms)]);
+    }
+    if (const toml::node* node = table->get("engine")) {
+        // Campaign-wide, part of every task's identity: never a rank's choice.
+        constexpr std::string_view engines[] = {"cpu", "batched"};
+        m.physics.engine = parse_engine(engines[in.choice(*node, "physics.engine", engines)]);
     }
     // What is recorded: "paper" or "fast" when the knobs are exactly that
     // profile's, "custom" otherwise.
@@ -766,6 +771,9 @@ std::string campaign_physics_text(const Manifest& manifest) {
     out += "model_revision = " + std::to_string(manifest.physics.model_revision) + "\n";
     out += "hysteresis = " + std::string(to_string(manifest.physics.hysteresis)) + "\n";
     out += "friction = " + std::string(to_string(manifest.physics.friction)) + "\n";
+    if (manifest.physics.engine != Engine::cpu) { // absent from archives before it
+        out += "engine = " + std::string(to_string(manifest.physics.engine)) + "\n";
+    }
     out += canonical_text(manifest.metric_options);
     out += "metrics = ";
     for (std::size_t i = 0; i < manifest.metrics.size(); ++i) {

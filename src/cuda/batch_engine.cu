@@ -5,10 +5,17 @@
 // steps per launch. Built with -fmad=false (no contraction, as the C++ side's
 // -ffp-contract=off), so that it can give the host back end's bits.
 //
-// Compiled in CI; it has not yet run on a GPU (none was lent), and no device
-// memory mirror of BatchEngine exists yet.
+// And the placed collisions of growth/batch_collisions.hpp: the same steps
+// with the event checks of growth/batch_events.hpp after each, every system
+// stepped until it needs the host (an event, an energy check every 1024 steps,
+// its step limit).
+//
+// Compiled in CI; it has not yet run on a GPU (none was lent). The batch is
+// copied in and out at every call (no device-resident mirror yet).
 #include "dustgrow/dem/batch_cuda.hpp"
 #include "dustgrow/dem/batch_kernel.hpp"
+#include "dustgrow/growth/batch_collisions.hpp"
+#include "dustgrow/growth/batch_events.hpp"
 
 #include <cuda_runtime.h>
 
@@ -125,56 +132,151 @@ private:
     std::string error_;
 };
 
+/// A batch's arrays copied to the device (DeviceBuffers) and back.
+class DeviceBatch {
+public:
+    DeviceBatch(const BatchView& host, std::size_t monomers)
+        : host_(host)
+        , n_(monomers)
+        , b_(host.systems)
+        , table_(monomers * host.slots) {
+        device_ = host;
+        device_.offset = buffers_.copy_in(host.offset, b_ + 1);
+        for (std::size_t k = 0; k < 15; ++k) {
+            *mutable_of(device_, k) = buffers_.copy_in(*mutable_of(host_, k), n_);
+        }
+        device_.radius_cm = buffers_.copy_in(host.radius_cm, n_);
+        device_.mass_g = buffers_.copy_in(host.mass_g, n_);
+        device_.inertia_g_cm2 = buffers_.copy_in(host.inertia_g_cm2, n_);
+        device_.kick_linear = buffers_.copy_in(host.kick_linear, n_);
+        device_.kick_angular = buffers_.copy_in(host.kick_angular, n_);
+        device_.coefficients = buffers_.copy_in(host.coefficients, b_);
+        device_.evaluations = buffers_.copy_in(host.evaluations, b_);
+        for (int k = 0; k < 2; ++k) {
+            device_.partner[k] = buffers_.copy_in(host.partner[k], table_);
+            device_.distance[k] = buffers_.copy_in(host.distance[k], table_);
+        }
+        device_.overflow = buffers_.copy_in(host.overflow, b_);
+    }
+    /// Copies what the kernels change back into the host arrays.
+    void copy_back() {
+        for (std::size_t k = 0; k < 15; ++k) {
+            buffers_.copy_out(*mutable_of(host_, k), *mutable_of(device_, k), n_);
+        }
+        buffers_.copy_out(host_.evaluations, device_.evaluations, b_);
+        for (int k = 0; k < 2; ++k) {
+            buffers_.copy_out(host_.partner[k], device_.partner[k], table_);
+            buffers_.copy_out(host_.distance[k], device_.distance[k], table_);
+        }
+        buffers_.copy_out(host_.overflow, device_.overflow, b_);
+    }
+    const BatchView& device() const { return device_; }
+    DeviceBuffers& buffers() { return buffers_; }
+
+private:
+    /// The 15 per-monomer arrays the steps change.
+    static double** mutable_of(BatchView& v, std::size_t k) {
+        double** all[] = {&v.x,  &v.y,  &v.z,  &v.vx, &v.vy, &v.vz, &v.wx, &v.wy,
+                          &v.wz, &v.fx, &v.fy, &v.fz, &v.tx, &v.ty, &v.tz};
+        return all[k];
+    }
+    DeviceBuffers buffers_;
+    BatchView host_;
+    BatchView device_;
+    std::size_t n_, b_, table_;
+};
+
+/// Systems of a collision batch (growth/batch_events.hpp), one per block,
+/// each stepped while batch_collision_runs() holds for it: the host back
+/// end's loop (BatchCollisions::run_kernels()) with the monomers over threads.
+__global__ void batch_collision_kernel(BatchView v, BatchCollisionView c) {
+    const std::uint32_t s = blockIdx.x;
+    if (s >= v.systems) {
+        return;
+    }
+    const std::uint32_t begin = v.offset[s];
+    const std::uint32_t end = v.offset[s + 1];
+    BatchCollisionState* st = c.state + s;
+    while (true) {
+        __syncthreads(); // thread 0's events of the last step are seen by all
+        if (!batch_collision_runs(*st)) {
+            break; // every thread reads the same state here
+        }
+        for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+            batch_collision_drift(v, c, s, i);
+        }
+        __syncthreads();
+        for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+            batch_monomer_forces(v, s, i, BatchHistory::table);
+        }
+        __syncthreads();
+        if (threadIdx.x == 0) {
+            ++v.evaluations[s];
+        }
+        __syncthreads();
+        const std::uint64_t step = st->step + 1;
+        for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+            batch_collision_kick_and_check(v, c, s, i, step);
+        }
+        __syncthreads(); // every monomer's flags are set
+        if (threadIdx.x == 0) {
+            batch_collision_events(v, c, s);
+        }
+    }
+}
+
 } // namespace
 
 std::string cuda_step(BatchEngine& engine, std::uint64_t steps, unsigned threads_per_block) {
-    const BatchView host = engine.view();
-    const std::size_t n = engine.monomers();
-    const std::size_t b = host.systems;
-    const std::size_t table = n * engine.slots();
-    DeviceBuffers buffers;
-    BatchView device = host;
-    device.offset = buffers.copy_in(host.offset, b + 1);
-    double* const* host_mutable[] = {&host.x,  &host.y,  &host.z,  &host.vx, &host.vy,
-                                     &host.vz, &host.wx, &host.wy, &host.wz, &host.fx,
-                                     &host.fy, &host.fz, &host.tx, &host.ty, &host.tz};
-    double** device_mutable[] = {&device.x,  &device.y,  &device.z,  &device.vx, &device.vy,
-                                 &device.vz, &device.wx, &device.wy, &device.wz, &device.fx,
-                                 &device.fy, &device.fz, &device.tx, &device.ty, &device.tz};
-    for (std::size_t k = 0; k < 15; ++k) {
-        *device_mutable[k] = buffers.copy_in(*host_mutable[k], n);
+    DeviceBatch batch(engine.view(), engine.monomers());
+    if (!batch.buffers().error().empty()) {
+        return batch.buffers().error();
     }
-    device.radius_cm = buffers.copy_in(host.radius_cm, n);
-    device.mass_g = buffers.copy_in(host.mass_g, n);
-    device.kick_linear = buffers.copy_in(host.kick_linear, n);
-    device.kick_angular = buffers.copy_in(host.kick_angular, n);
-    device.coefficients = buffers.copy_in(host.coefficients, b);
-    device.evaluations = buffers.copy_in(host.evaluations, b);
-    for (int k = 0; k < 2; ++k) {
-        device.partner[k] = buffers.copy_in(host.partner[k], table);
-        device.distance[k] = buffers.copy_in(host.distance[k], table);
-    }
-    device.overflow = buffers.copy_in(host.overflow, b);
-    if (!buffers.error().empty()) {
-        return buffers.error();
-    }
-    if (std::string error = cuda_batch_steps(device, steps, threads_per_block); !error.empty()) {
+    if (std::string error = cuda_batch_steps(batch.device(), steps, threads_per_block);
+        !error.empty()) {
         return error;
     }
-    for (std::size_t k = 0; k < 15; ++k) {
-        buffers.copy_out(*host_mutable[k], *device_mutable[k], n);
-    }
-    buffers.copy_out(host.evaluations, device.evaluations, b);
-    for (int k = 0; k < 2; ++k) {
-        buffers.copy_out(host.partner[k], device.partner[k], table);
-        buffers.copy_out(host.distance[k], device.distance[k], table);
-    }
-    buffers.copy_out(host.overflow, device.overflow, b);
-    if (!buffers.error().empty()) {
-        return buffers.error(); // a partial copy back: the caller must not use the engine
+    batch.copy_back();
+    if (!batch.buffers().error().empty()) {
+        return batch.buffers().error(); // a partial copy back: the caller must not use the engine
     }
     engine.count_external_steps(steps);
     return {};
+}
+
+std::string cuda_collision_steps(const BatchView& host, const BatchCollisionView& collisions,
+                                 std::uint32_t monomers, unsigned threads_per_block) {
+    if (host.systems == 0) {
+        return {};
+    }
+    DeviceBatch batch(host, monomers);
+    DeviceBuffers& buffers = batch.buffers();
+    BatchCollisionView device;
+    device.state = buffers.copy_in(collisions.state, host.systems);
+    double* const host_arrays[] = {collisions.drift_error_x, collisions.drift_error_y,
+                                   collisions.drift_error_z, collisions.work_old,
+                                   collisions.kinetic,       collisions.rounding_work};
+    double** device_arrays[] = {&device.drift_error_x, &device.drift_error_y,
+                                &device.drift_error_z, &device.work_old,
+                                &device.kinetic,       &device.rounding_work};
+    for (std::size_t k = 0; k < 6; ++k) {
+        *device_arrays[k] = buffers.copy_in(host_arrays[k], monomers);
+    }
+    if (!buffers.error().empty()) {
+        return buffers.error();
+    }
+    batch_collision_kernel<<<host.systems, threads_per_block>>>(batch.device(), device);
+    buffers.note(cudaGetLastError());
+    buffers.note(cudaDeviceSynchronize());
+    if (!buffers.error().empty()) {
+        return buffers.error();
+    }
+    batch.copy_back();
+    buffers.copy_out(collisions.state, device.state, host.systems);
+    for (std::size_t k = 0; k < 6; ++k) {
+        buffers.copy_out(host_arrays[k], *device_arrays[k], monomers);
+    }
+    return buffers.error();
 }
 
 } // namespace dustgrow

@@ -94,6 +94,7 @@ BatchView BatchEngine::view() {
     v.tz = tz_.data();
     v.radius_cm = radius_.data();
     v.mass_g = mass_.data();
+    v.inertia_g_cm2 = inertia_.data();
     v.kick_linear = kick_linear_.data();
     v.kick_angular = kick_angular_.data();
     v.coefficients = coefficients_.data();

@@ -130,14 +130,17 @@ void System::step() {
 }
 
 EnergyBreakdown System::energy() const {
-    const ParticleState& p = particles_;
+    return energy_breakdown(particles_, coefficients_, contacts_);
+}
+
+EnergyBreakdown energy_breakdown(const ParticleState& p, const PairCoefficients& pc,
+                                 const ContactList& contacts) {
     const std::size_t n = p.size();
     EnergyBreakdown e;
     for (std::size_t i = 0; i < n; ++i) {
         e.translational_erg += 0.5 * p.mass_g[i] * norm_squared(p.velocity(i));
         e.rotational_erg += 0.5 * p.inertia_g_cm2[i] * norm_squared(p.spin(i));
     }
-    const PairCoefficients& pc = coefficients_;
     if (pc.hamaker_erg != 0.0) {
         for (std::size_t i = 0; i < n; ++i) {
             for (std::size_t j = i + 1; j < n; ++j) {
@@ -160,10 +163,10 @@ EnergyBreakdown System::energy() const {
             }
         }
     }
-    for (const Contact& c : contacts_) {
+    for (const Contact& c : contacts) {
         const double overlap = p.radius_cm[c.a] + p.radius_cm[c.b] - c.distance_cm;
         e.spring_erg += stored_spring_energy_erg(c.elastic_dyn, overlap);
-        e.spring_unloading_erg += spring_energy_erg(coefficients_.k_out_dyn_cm, overlap);
+        e.spring_unloading_erg += spring_energy_erg(pc.k_out_dyn_cm, overlap);
     }
     return e;
 }

@@ -51,8 +51,19 @@ std::string FailureWatch::check(const System& system) {
     return {};
 }
 
+FailureWatch::FailureWatch(double r_min_cm, const PhysicsParameters& physics, double start_erg)
+    : r_min_(r_min_cm)
+    , binding_tolerance_erg_(1e-3 * contact_binding_energy_erg(physics, r_min_)) {
+    energy_.start_erg = start_erg;
+    energy_.minimum_erg = start_erg;
+    energy_.last_erg = start_erg;
+}
+
 std::string FailureWatch::check_energy(const System& system) {
-    const EnergyBreakdown breakdown = system.energy();
+    return check_energy(system.energy());
+}
+
+std::string FailureWatch::check_energy(const EnergyBreakdown& breakdown) {
     const double energy = breakdown.lower_bound();
     if (!std::isfinite(energy)) {
         return "the energy is not finite";

@@ -2,6 +2,7 @@
 #include "dustgrow/growth/growth.hpp"
 
 #include "dustgrow/growth/approach.hpp"
+#include "dustgrow/growth/batch_collisions.hpp"
 #include "dustgrow/growth/failure_watch.hpp"
 #include "dustgrow/growth/rigid_approach.hpp"
 #include "dustgrow/growth/settling.hpp"
@@ -160,6 +161,8 @@ public:
 private:
     /// Ends the run after its last step: the end checks and the state.
     void finish();
+    /// advance() on the batched engine.
+    bool advance_batched(std::uint64_t max_steps);
 
     CollisionRun run_;
     bool ended_ = false;
@@ -167,6 +170,8 @@ private:
     const GrowthControl& control_;
     double miss_distance_cm_ = 0.0;
     std::uint32_t projectile_ = 0;
+    /// physics.engine = batched: the run is collision 0 of a batch of one.
+    std::optional<BatchCollisions> batch_;
     std::optional<System> system_;
     std::optional<FailureWatch> watch_;
     std::optional<SettleRule> early_end_;
@@ -221,17 +226,26 @@ CollisionIntegration::CollisionIntegration(std::uint32_t index, ParticleState pa
     projectile_ = static_cast<std::uint32_t>(particles.size() - 1);
     PairCoefficients coefficients = pair_coefficients(physics, springs);
     coefficients.exact_index = projectile_; // the free projectile's pairs are never culled
+    settle_steps_ = static_cast<std::uint64_t>(std::ceil(physics.settle_time_s / dt));
+    approach_steps_ = static_cast<std::uint64_t>(std::ceil(approach_limit_s / dt));
+    if (physics.engine == Engine::batched) {
+        batch_.emplace(control.batch_backend);
+        batch_->add({std::move(particles), coefficients, dt, physics, miss_distance_cm,
+                     settle_steps_, approach_steps_});
+        return;
+    }
     system_.emplace(std::move(particles), coefficients, dt, control.force_loop, history);
     system_->prepare();
     watch_.emplace(*system_, physics);
-    settle_steps_ = static_cast<std::uint64_t>(std::ceil(physics.settle_time_s / dt));
-    approach_steps_ = static_cast<std::uint64_t>(std::ceil(approach_limit_s / dt));
     early_end_.emplace(physics, r_min, dt); // off in the paper profile
 }
 
 bool CollisionIntegration::advance(std::uint64_t max_steps) {
     if (ended_) {
         return true;
+    }
+    if (batch_) {
+        return advance_batched(max_steps);
     }
     System& system = *system_;
     const auto relative_position = [&] {
@@ -286,6 +300,39 @@ bool CollisionIntegration::advance(std::uint64_t max_steps) {
         }
     }
     return false;
+}
+
+bool CollisionIntegration::advance_batched(std::uint64_t max_steps) {
+    batch_->advance(max_steps, [this] { return stop_requested(control_); });
+    if (!batch_->ended(0)) {
+        return false;
+    }
+    BatchCollisionRun& batched = batch_->run(0);
+    switch (batched.end) {
+    case BatchRunEnd::settled:
+        run_.end = RunEnd::settled;
+        break;
+    case BatchRunEnd::missed:
+        run_.end = RunEnd::missed;
+        break;
+    case BatchRunEnd::stopped:
+        run_.end = RunEnd::stopped;
+        break;
+    default:
+        run_.end = RunEnd::failed;
+        break;
+    }
+    run_.failure = std::move(batched.failure);
+    run_.steps = batched.steps;
+    run_.first_contact_step = batched.first_contact_step;
+    run_.contact_travel_cm = batched.contact_travel_cm;
+    run_.energy_change_erg = batched.energy_change_erg;
+    run_.energy_rise_erg = batched.energy_rise_erg;
+    run_.energy_window_rise_erg = batched.energy_window_rise_erg;
+    run_.particles = std::move(batched.particles);
+    run_.contacts = std::move(batched.contacts);
+    ended_ = true;
+    return true;
 }
 
 void CollisionIntegration::finish() {

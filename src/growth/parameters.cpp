@@ -93,6 +93,9 @@ std::string parameter_text(const GrowthParameters& p, bool with_model) {
     if (f.rigid_approach_radii != 0.0) {
         line("rigid_approach_radii", format_exact(f.rigid_approach_radii));
     }
+    if (f.engine != Engine::cpu) {
+        line("engine", std::string(to_string(f.engine)));
+    }
     // The model lines, last: revision 1 (files of the first wave) has none, so
     // those files keep their identity and the draws of every revision are
     // keyed alike.

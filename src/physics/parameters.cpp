@@ -91,6 +91,9 @@ void validate(const PhysicsParameters& p) {
     }
     require_switch("hysteresis", p.hysteresis);
     require_switch("friction", p.friction);
+    if (p.engine != Engine::cpu && p.engine != Engine::batched) {
+        throw InputError("engine", std::to_string(static_cast<int>(p.engine)), "cpu, batched");
+    }
     if (p.model_revision < 1 || p.model_revision > current_model_revision) {
         throw InputError("model_revision", std::to_string(p.model_revision),
                          "[1, " + std::to_string(current_model_revision) + "]");
@@ -112,6 +115,20 @@ std::string_view to_string(Hysteresis hysteresis) {
 
 Hysteresis parse_hysteresis(std::string_view text) {
     return parse_switch<Hysteresis>("hysteresis", text);
+}
+
+std::string_view to_string(Engine engine) {
+    return engine == Engine::batched ? "batched" : "cpu";
+}
+
+Engine parse_engine(std::string_view text) {
+    if (text == "cpu") {
+        return Engine::cpu;
+    }
+    if (text == "batched") {
+        return Engine::batched;
+    }
+    throw InputError("engine", std::string(text), "cpu, batched");
 }
 
 std::string_view to_string(Friction friction) {
@@ -192,6 +209,7 @@ std::string_view profile_name(const PhysicsParameters& p) {
 PhysicsParameters without_knobs(const PhysicsParameters& p) {
     PhysicsParameters out = p;
     apply_profile(out, Profile::paper);
+    out.engine = Engine::cpu; // both engines draw the same projectiles
     return out;
 }
 

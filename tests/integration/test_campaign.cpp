@@ -329,6 +329,41 @@ void kill_and_resume(Victim victim, const std::string& dir, const std::string& m
     }
 }
 
+// A campaign on the batched engine (issue 17; engine = "batched", its host
+// back end): it completes, a worker killed with SIGKILL mid-run loses
+// nothing, and the resumed archive equals an uninterrupted run bit for bit.
+// Its tasks are other tasks than the CPU engine's (the engine is part of the
+// identity) with the same seeds.
+TEST_F(Campaign, BatchedEngineCampaignResumesAfterKillAndRepeatsItself) {
+    std::string text = small_manifest;
+    text.replace(text.find("[physics]\n"), 10, "[physics]\nengine = \"batched\"\n");
+    const std::string manifest = write_manifest(*dir_, "batched.toml", text);
+    const std::string whole = *dir_ + "/batched-whole.h5";
+    ASSERT_EQ(shell(run_line(0, manifest, whole) + " >/dev/null 2>" + *dir_ + "/batched.log"), 0)
+        << testing::read_file(*dir_ + "/batched.log");
+    const CampaignArchive reference = read_campaign_archive(whole);
+    ASSERT_EQ(reference.tasks.size(), small_tasks);
+    for (std::size_t i = 0; i < small_tasks; ++i) {
+        EXPECT_FALSE(reference.tasks[i].result.failed) << reference.tasks[i].result.failure_reason;
+        EXPECT_NE(reference.tasks[i].result.task_id, reference_->tasks[i].result.task_id);
+    }
+    const std::string archive = *dir_ + "/batched-killed.h5";
+    const std::string log = *dir_ + "/batched-killed.log";
+    const pid_t launcher = spawn_shell(run_line(4, manifest, archive), log);
+    ASSERT_TRUE(wait_for_a_started_task(archive, 1, 0)) << testing::read_file(log);
+    const std::map<int, pid_t> ranks = ranks_of(launcher);
+    if (ranks.size() == 4) {
+        ::kill(ranks.at(2), SIGKILL);
+    }
+    wait_status(launcher);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200)); // let orphans go
+    EXPECT_NO_THROW(read_campaign_archive(archive));
+    ASSERT_EQ(shell(run_line(3, manifest, archive) + " >>" + log + " 2>&1"), 0)
+        << testing::read_file(log);
+    EXPECT_EQ(Ledger::read(CampaignPaths::of(archive).ledger).finished_records, small_tasks);
+    expect_same_results(read_campaign_archive(archive), reference, "batched, worker killed");
+}
+
 TEST_F(Campaign, KillMasterAtRandomInstantsLosesNothing) {
     kill_and_resume(Victim::master, *dir_, *manifest_, *reference_);
 }

@@ -232,6 +232,48 @@ TEST_P(GrowthProfiles, CollisionsAdvancedInChunksAreTheSame) {
     }
 }
 
+// The batched engine (issue 17) grows the same aggregate however its
+// collisions' steps are split and when stopped after K collisions, written,
+// read back and continued; it draws the CPU engine's projectiles, and its
+// identity says which engine grew it.
+TEST_P(GrowthProfiles, BatchedEngineGrowthsAreReproducibleAndResumable) {
+    GrowthParameters p = quick(GrowthMethod::collision, RadiusDistribution::lognormal, 30.0, 6, 5);
+    p.physics.settle_time_s = 1e-5;
+    apply_profile(p.physics, GetParam());
+    GrowthParameters batched = p;
+    batched.physics.engine = Engine::batched;
+    const GrowthState whole = grow(batched);
+    ASSERT_EQ(whole.phase, GrowthPhase::complete);
+    ASSERT_EQ(whole.collisions.size(), 4u);
+    EXPECT_TRUE(is_connected(whole.particles));
+    for (const std::uint64_t chunk : {std::uint64_t{7}, std::uint64_t{1000}}) {
+        GrowthControl control;
+        control.advance_steps = chunk;
+        expect_identical(whole, grow(batched, control));
+    }
+    const std::string dir =
+        testing::fresh_directory("batched-" + std::string(to_string(GetParam())));
+    GrowthState state = start_growth(batched);
+    GrowthControl control;
+    control.stop_after_collisions = 2;
+    control.checkpoint = [&](const GrowthState& s) { write_growth_file(dir + "/c.h5", s, {}); };
+    ASSERT_EQ(continue_growth(state, control), GrowthStatus::stopped);
+    GrowthState resumed = read_growth_file(dir + "/c.h5");
+    EXPECT_EQ(resumed.parameters.physics.engine, Engine::batched);
+    control.stop_after_collisions.reset();
+    ASSERT_EQ(continue_growth(resumed, control), GrowthStatus::complete);
+    expect_identical(whole, resumed);
+    // The CPU engine draws the same first projectile (the draws are keyed
+    // without the engine); the identities differ by the engine line only.
+    const GrowthState cpu = grow(p);
+    EXPECT_EQ(cpu.collisions[0].projectile_radius_cm, whole.collisions[0].projectile_radius_cm);
+    EXPECT_EQ(cpu.collisions[0].speed_cm_s, whole.collisions[0].speed_cm_s);
+    EXPECT_EQ(draw_identity(p), draw_identity(batched));
+    EXPECT_NE(task_identity(p), task_identity(batched));
+    EXPECT_NE(canonical_text(batched).find("\nengine = batched\n"), std::string::npos);
+    EXPECT_EQ(canonical_text(p).find("engine"), std::string::npos);
+}
+
 // Stopped after K collisions, saved, read back and continued: bit-identical
 // to the uninterrupted growth. The same for a stop during the relaxation.
 TEST_P(GrowthProfiles, ResumeAfterAStopIsBitIdentical) {

@@ -4,11 +4,11 @@
 #include "run_command.hpp"
 
 #include "dustgrow/archive/aggregate_file.hpp"
+#include "dustgrow/growth/batch_backend.hpp"
 
 #include <gtest/gtest.h>
 
 #include <fstream>
-
 #include <string>
 
 namespace {
@@ -60,6 +60,18 @@ TEST(GrowCli, BadInputExitsWithStatusTwoAndNamesTheValue) {
     EXPECT_EQ(suffix.status, 2);
     EXPECT_NE(suffix.err.find("must end in .h5"), std::string::npos);
     EXPECT_EQ(run_dustgrow("grow --n-monomers 3").status, 2); // --out is required
+    const auto engine = run_dustgrow("grow --out " + dir + "/a.h5 --engine gpu" + quick);
+    EXPECT_EQ(engine.status, 2) << engine.err;
+    EXPECT_NE(engine.err.find("--engine"), std::string::npos) << engine.err;
+    // --engine cuda without a usable GPU (or built without CUDA): exit 2, what
+    // is missing named, nothing written; never a silent CPU fallback.
+    std::string why;
+    if (!dustgrow::batch_backend_available(dustgrow::BatchBackend::cuda, why)) {
+        const auto cuda = run_dustgrow("grow --out " + dir + "/cuda.h5 --engine cuda" + quick);
+        EXPECT_EQ(cuda.status, 2) << cuda.err;
+        EXPECT_NE(cuda.err.find("--engine cuda: " + why), std::string::npos) << cuda.err;
+        EXPECT_FALSE(std::ifstream(dir + "/cuda.h5").good());
+    }
 }
 
 TEST(GrowCli, ExistingFilesAreNeverOverwrittenOrMixed) {

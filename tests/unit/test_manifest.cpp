@@ -548,6 +548,29 @@ TEST(ManifestProfiles, FastSetsTheKnobsAndExplicitKeysWin) {
     EXPECT_NE(ids(expand_tasks(fast)), ids(expand_tasks(paper)));
 }
 
+// The engine (issue 17) is a campaign-wide [physics] key: it enters the
+// physics text and every task id, never the seeds or the draws; absent, the
+// text is what it was before the key existed.
+TEST(ManifestPhysics, TheEngineIsCampaignWideAndInTheIdentity) {
+    const Manifest cpu = parse(manifest_text());
+    EXPECT_EQ(cpu.physics.engine, Engine::cpu);
+    EXPECT_EQ(campaign_physics_text(cpu).find("engine"), std::string::npos);
+    const Manifest batched = parse(manifest_text() + "[physics]\nengine = \"batched\"\n");
+    EXPECT_EQ(batched.physics.engine, Engine::batched);
+    EXPECT_NE(campaign_physics_text(batched).find("\nengine = batched\n"), std::string::npos);
+    const std::vector<Task> a = expand_tasks(cpu);
+    const std::vector<Task> b = expand_tasks(batched);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        EXPECT_NE(a[i].id, b[i].id);
+        EXPECT_EQ(b[i].growth.physics.engine, Engine::batched);
+        EXPECT_EQ(draw_identity(a[i].growth), draw_identity(b[i].growth));
+    }
+    const std::string e = error_of(manifest_text() + "[physics]\nengine = \"gpu\"\n");
+    EXPECT_NE(e.find("physics.engine"), std::string::npos) << e;
+    EXPECT_NE(e.find("batched"), std::string::npos) << e;
+}
+
 // The hysteresis switch (physics.md §3.2) is a [physics] key; it and the model
 // revision enter the physics text (so archives of another switch or revision
 // are refused) and every task id, but not the seeds, and not the draws.

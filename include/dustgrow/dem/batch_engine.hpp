@@ -12,8 +12,9 @@
 /// agree with the CPU ForceLoop's to round-off (the engine's association is
 /// its own: batch_kernel.hpp).
 ///
-/// Not yet here: the event checks (first contact, settle window, early end,
-/// miss, the failure watch, stop requests) that let a growth run on it.
+/// The event checks of a collision (first contact, settle window, early end,
+/// miss, the failure watch, stop requests) are the growth layer's, on top of
+/// this engine: growth/batch_collisions.hpp.
 
 #include "dustgrow/dem/batch_kernel.hpp"
 #include "dustgrow/dem/force_loop.hpp"
@@ -52,6 +53,8 @@ public:
     /// with a < b, as the CPU loop lists them (loading and |F_el| not kept).
     ContactList contacts(std::uint32_t s) const;
     std::uint64_t steps_taken(std::uint32_t s) const { return steps_[s]; }
+    /// System s's monomers are [first_monomer(s), first_monomer(s + 1)) of the view.
+    std::uint32_t first_monomer(std::uint32_t s) const { return offset_[s]; }
     /// Whether a monomer of system s ever had more contacts than slots (its
     /// history is then incomplete and the system must not be trusted).
     bool overflowed(std::uint32_t s) const { return overflow_[s] != 0; }

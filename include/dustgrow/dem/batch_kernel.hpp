@@ -44,6 +44,7 @@ struct BatchView {
     double *tx = nullptr, *ty = nullptr, *tz = nullptr;
     const double* radius_cm = nullptr;
     const double* mass_g = nullptr;
+    const double* inertia_g_cm2 = nullptr;
     const double* kick_linear = nullptr;            ///< (Δt/2)/m per monomer
     const double* kick_angular = nullptr;           ///< (Δt/2)/I per monomer
     const PairCoefficients* coefficients = nullptr; ///< per system (time_step_s = its Δt)

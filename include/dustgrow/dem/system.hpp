@@ -34,6 +34,11 @@ struct EnergyBreakdown {
     }
 };
 
+/// The energies of particles with the contact list of their last force
+/// evaluation (System::energy(); the batched engine's failure watch).
+EnergyBreakdown energy_breakdown(const ParticleState& particles,
+                                 const PairCoefficients& coefficients, const ContactList& contacts);
+
 /// A set of monomers integrated with velocity Verlet (physics.md §5):
 ///   v += ½ a dt; ω += ½ α dt; x += v dt; forces; v += ½ a dt; ω += ½ α dt.
 /// Friction is velocity dependent; it is evaluated with the half-step

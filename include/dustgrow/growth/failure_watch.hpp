@@ -66,12 +66,22 @@ public:
     /// saved run's watch instead.
     FailureWatch(const System& system, const PhysicsParameters& physics,
                  std::optional<EnergyWatch> resume = std::nullopt);
+    /// The same for a run that is not a System (the batched engine): its
+    /// smallest radius and its E_low at launch.
+    FailureWatch(double r_min_cm, const PhysicsParameters& physics, double start_erg);
 
     /// Call after every step: empty while all is well, else what went wrong.
     std::string check(const System& system);
     /// The energy rule alone (check() applies it every energy_window steps;
     /// call it also at the end of a run).
     std::string check_energy(const System& system);
+    /// The energy rule on a run's energies, for a run that is not a System.
+    std::string check_energy(const EnergyBreakdown& breakdown);
+    /// W so far, for a run that adds it up itself (the batched engine keeps
+    /// it per monomer; check() adds System's per step).
+    void set_rounding_work(double rounding_work_erg) {
+        energy_.rounding_work_erg = rounding_work_erg;
+    }
 
     const EnergyWatch& energy() const { return energy_; }
     /// E_low at the latest check minus at launch.

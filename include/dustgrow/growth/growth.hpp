@@ -9,6 +9,7 @@
 
 #include "dustgrow/dem/force_loop.hpp"
 #include "dustgrow/dem/particles.hpp"
+#include "dustgrow/growth/batch_backend.hpp"
 #include "dustgrow/growth/failure_watch.hpp"
 #include "dustgrow/growth/parameters.hpp"
 #include "dustgrow/physics/stiffness.hpp"
@@ -175,6 +176,10 @@ struct GrowthControl {
     /// do not depend on it, bit for bit: the form an engine holding many
     /// collisions in flight drives (issue 17).
     std::uint64_t advance_steps = 0;
+    /// With physics.engine = batched: where its kernels run (the same bits
+    /// either way). The cuda back end without a usable GPU is an InputError
+    /// naming what is missing, never a silent fallback.
+    BatchBackend batch_backend = BatchBackend::host;
 };
 
 enum class GrowthStatus { complete, stopped };

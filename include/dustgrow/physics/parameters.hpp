@@ -19,6 +19,9 @@ namespace dustgrow {
 ///      the discrete form of §3.3–3.4 that never reverses a slip).
 inline constexpr std::uint32_t current_model_revision = 2;
 
+/// Which engine's association integrates a collision (PhysicsParameters::engine).
+enum class Engine { cpu, batched };
+
 /// Parameters of the model (physics.md §1), cgs, units in every name. The
 /// defaults are the paper profile. The field names double as the keys of a
 /// campaign manifest's [physics] table.
@@ -62,6 +65,13 @@ struct PhysicsParameters {
     /// The discrete form of sliding and rolling friction: clamped in every
     /// profile; `literal` to measure what the clamp changes.
     Friction friction = Friction::clamped;
+    /// Whose association of the force sums integrates the collisions: the CPU
+    /// force loop's (`cpu`, the default) or the batched engine's (`batched`,
+    /// dem/batch_kernel.hpp; on the host or on a GPU, the same bits). Their
+    /// forces agree to round-off, not bit for bit, so the engine is part of a
+    /// run's identity (not of its draws). The final relaxation runs on the CPU
+    /// loop with either.
+    Engine engine = Engine::cpu;
     /// The model revision the parameters belong to (current_model_revision
     /// for everything this code runs; files of older code read back with theirs).
     std::uint32_t model_revision = current_model_revision;
@@ -70,6 +80,9 @@ struct PhysicsParameters {
 std::string_view to_string(Hysteresis hysteresis);
 /// Throws InputError naming the text and the allowed values ("clamped", "literal").
 Hysteresis parse_hysteresis(std::string_view text);
+std::string_view to_string(Engine engine);
+/// Throws InputError naming the text and the allowed values ("cpu", "batched").
+Engine parse_engine(std::string_view text);
 std::string_view to_string(Friction friction);
 /// Throws InputError naming the text and the allowed values ("clamped", "literal").
 Friction parse_friction(std::string_view text);

@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+/// Placed collisions integrated on the batched engine (issue 17): many at
+/// once, each a system of a BatchEngine with its event checks evaluated after
+/// every step by the kernels of batch_events.hpp, on the host or on the GPU,
+/// so that the host acts only at events and at the energy checks (every 1024
+/// steps of a system). What a collision's run gives back is what the CPU
+/// path's CollisionIntegration gives (growth.cpp): how it ended, its steps,
+/// the first contact, the projectile's travel and the energy rule's record.
+///
+/// Determinism: a collision's run depends only on its own setup, never on
+/// which collisions share the batch, on their number, on how many steps each
+/// advance() takes, or on the back end (the CUDA kernels run the same source
+/// without FMA contraction, and E_low is computed on the host).
+
+#include "dustgrow/dem/batch_engine.hpp"
+#include "dustgrow/dem/particles.hpp"
+#include "dustgrow/growth/batch_backend.hpp"
+#include "dustgrow/growth/batch_events.hpp"
+#include "dustgrow/growth/failure_watch.hpp"
+#include "dustgrow/physics/parameters.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace dustgrow {
+
+/// One placed collision: the system (the projectile last) and its limits.
+struct BatchCollisionSetup {
+    ParticleState particles;
+    PairCoefficients coefficients; ///< exact_index: the projectile (never culled)
+    double dt_s = 0.0;
+    PhysicsParameters physics; ///< the energy rule's scale and the early end rule
+    double miss_distance_cm = 0.0;
+    std::uint64_t settle_steps = 0;
+    std::uint64_t approach_steps = 0;
+};
+
+enum class BatchRunEnd { running, settled, missed, failed, stopped };
+
+/// How a collision's run ended.
+struct BatchCollisionRun {
+    BatchRunEnd end = BatchRunEnd::running;
+    std::string failure; ///< "step N: …" or "end: …", as the CPU path words it
+    std::uint64_t steps = 0;
+    std::uint64_t first_contact_step = 0;
+    double contact_travel_cm = 0.0;
+    double energy_change_erg = 0.0;
+    double energy_rise_erg = 0.0;
+    double energy_window_rise_erg = 0.0;
+    /// The end state, for a settled run: the particles with the forces of
+    /// the last evaluation, and the pairs in contact (distances; the loading
+    /// flag and |F_el| are not kept by the engine).
+    ParticleState particles;
+    ContactList contacts;
+};
+
+class BatchCollisions {
+public:
+    explicit BatchCollisions(BatchBackend backend = BatchBackend::host, std::uint32_t slots = 16);
+
+    /// Adds a collision (its forces evaluated at once, every pair's history
+    /// from its current distance, as System::prepare()); returns its index.
+    std::uint32_t add(const BatchCollisionSetup& setup);
+    std::uint32_t size() const { return engine_.systems(); }
+
+    /// Advances every collision still running by at most `max_steps` steps, or
+    /// to its end. `stop` is asked at each energy check of a running
+    /// collision; when it answers true, that collision ends `stopped`.
+    void advance(std::uint64_t max_steps, const std::function<bool()>& stop = {});
+
+    bool ended(std::uint32_t k) const { return runs_[k].end != BatchRunEnd::running; }
+    const BatchCollisionRun& run(std::uint32_t k) const { return runs_[k]; }
+    BatchCollisionRun& run(std::uint32_t k) { return runs_[k]; }
+    std::uint64_t steps(std::uint32_t k) const { return state_[k].step; }
+    /// The engine's kernel state of collision k (for tests and diagnostics).
+    const BatchCollisionState& state(std::uint32_t k) const { return state_[k]; }
+
+private:
+    BatchCollisionView collision_view();
+    /// Steps the running systems until each needs the host (host or GPU).
+    void run_kernels();
+    /// The host's part after the kernels: failures, energy checks, stops, ends.
+    void judge(std::uint32_t k, const std::function<bool()>& stop);
+    void finish(std::uint32_t k);
+    double rounding_work(std::uint32_t k) const;
+    EnergyBreakdown energy(std::uint32_t k) const;
+
+    BatchBackend backend_;
+    BatchEngine engine_;
+    std::vector<BatchCollisionState> state_;
+    AlignedVector drift_error_x_, drift_error_y_, drift_error_z_, work_old_, kinetic_,
+        rounding_work_;
+    std::vector<PairCoefficients> coefficients_;
+    std::vector<FailureWatch> watch_;
+    std::vector<BatchCollisionRun> runs_;
+};
+
+/// The CUDA back end's part (src/cuda/batch_engine.cu, built with nvcc):
+/// steps every system of the views while batch_collision_runs() holds for it,
+/// on the GPU (one block of `threads_per_block` threads per system), copying
+/// the batch in and out. Returns empty, or CUDA's error text.
+std::string cuda_collision_steps(const BatchView& host, const BatchCollisionView& collisions,
+                                 std::uint32_t monomers, unsigned threads_per_block = 128);
+
+} // namespace dustgrow

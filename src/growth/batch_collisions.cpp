@@ -1,0 +1,264 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "dustgrow/growth/batch_collisions.hpp"
+
+#include "dustgrow/core/error.hpp"
+#include "dustgrow/dem/system.hpp"
+#include "dustgrow/growth/settling.hpp"
+
+#ifndef DUSTGROW_BATCH_CUDA
+#define DUSTGROW_BATCH_CUDA 0
+#endif
+#if DUSTGROW_BATCH_CUDA
+#include "dustgrow/dem/batch_cuda.hpp"
+#endif
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace dustgrow {
+
+std::string_view to_string(BatchBackend backend) {
+    return backend == BatchBackend::cuda ? "cuda" : "host";
+}
+
+BatchBackend parse_batch_backend(std::string_view text) {
+    if (text == "host") {
+        return BatchBackend::host;
+    }
+    if (text == "cuda") {
+        return BatchBackend::cuda;
+    }
+    throw InputError("batch back end", std::string(text), "host, cuda");
+}
+
+bool batch_backend_available(BatchBackend backend, std::string& why) {
+    if (backend == BatchBackend::host) {
+        return true;
+    }
+#if DUSTGROW_BATCH_CUDA
+    return cuda_device_available(why);
+#else
+    why = "this dustgrow was built without CUDA (CMake found no nvcc or no CUDA runtime)";
+    return false;
+#endif
+}
+
+BatchCollisions::BatchCollisions(BatchBackend backend, std::uint32_t slots)
+    : backend_(backend)
+    , engine_(slots) {
+    if (std::string why; !batch_backend_available(backend, why)) {
+        throw InputError("engine back end", std::string(to_string(backend)),
+                         "a back end this machine has (" + why + ")");
+    }
+}
+
+std::uint32_t BatchCollisions::add(const BatchCollisionSetup& setup) {
+    const ParticleState& p = setup.particles;
+    if (p.size() < 2) {
+        throw InputError("monomers of a batched collision", std::to_string(p.size()),
+                         "[2, 2^32) (a target and the projectile)");
+    }
+    const std::uint32_t k = engine_.add(p, setup.coefficients, setup.dt_s);
+    const std::uint32_t begin = engine_.first_monomer(k);
+    const auto [r_min, r_max] = p.radius_range();
+    BatchCollisionState st;
+    st.projectile = begin + static_cast<std::uint32_t>(p.size() - 1);
+    st.half_r_min_cm = 0.5 * r_min;
+    st.settle_steps = setup.settle_steps;
+    st.approach_steps = setup.approach_steps;
+    st.miss_distance_cm = setup.miss_distance_cm;
+    const SettleRule early_end(setup.physics, r_min, setup.dt_s);
+    st.early_end = early_end.enabled() ? 1u : 0u;
+    st.energy_limit_erg = setup.physics.settle_energy_fraction * early_end.binding_energy_erg();
+    st.min_contact_steps =
+        static_cast<std::uint64_t>(std::ceil(setup.physics.min_contact_time_s / setup.dt_s));
+    st.stable_steps =
+        static_cast<std::uint64_t>(std::ceil(setup.physics.stable_time_s / setup.dt_s));
+    state_.push_back(st);
+    const std::size_t n = engine_.monomers();
+    for (AlignedVector* v : {&drift_error_x_, &drift_error_y_, &drift_error_z_, &work_old_,
+                             &kinetic_, &rounding_work_}) {
+        v->resize(n, 0.0);
+    }
+    PairCoefficients coefficients = setup.coefficients;
+    coefficients.time_step_s = setup.dt_s;
+    coefficients_.push_back(coefficients);
+    runs_.emplace_back();
+    watch_.emplace_back(r_min, setup.physics, energy(k).lower_bound());
+    return k;
+}
+
+BatchCollisionView BatchCollisions::collision_view() {
+    BatchCollisionView c;
+    c.state = state_.data();
+    c.drift_error_x = drift_error_x_.data();
+    c.drift_error_y = drift_error_y_.data();
+    c.drift_error_z = drift_error_z_.data();
+    c.work_old = work_old_.data();
+    c.kinetic = kinetic_.data();
+    c.rounding_work = rounding_work_.data();
+    return c;
+}
+
+void BatchCollisions::run_kernels() {
+    if (backend_ == BatchBackend::cuda) {
+        const std::string error =
+            cuda_collision_steps(engine_.view(), collision_view(), engine_.monomers());
+        if (!error.empty()) {
+            throw Error("the CUDA back end failed: " + error);
+        }
+        return;
+    }
+    const BatchView v = engine_.view();
+    const BatchCollisionView c = collision_view();
+    for (std::uint32_t s = 0; s < engine_.systems(); ++s) {
+        const std::uint32_t begin = v.offset[s];
+        const std::uint32_t end = v.offset[s + 1];
+        BatchCollisionState& st = state_[s];
+        while (batch_collision_runs(st)) {
+            for (std::uint32_t i = begin; i < end; ++i) {
+                batch_collision_drift(v, c, s, i);
+            }
+            for (std::uint32_t i = begin; i < end; ++i) {
+                batch_monomer_forces(v, s, i, BatchHistory::table);
+            }
+            ++v.evaluations[s];
+            for (std::uint32_t i = begin; i < end; ++i) {
+                batch_collision_kick_and_check(v, c, s, i, st.step + 1);
+            }
+            batch_collision_events(v, c, s);
+        }
+    }
+}
+
+double BatchCollisions::rounding_work(std::uint32_t k) const {
+    double total = 0.0;
+    for (std::uint32_t i = engine_.first_monomer(k); i < engine_.first_monomer(k + 1); ++i) {
+        total += rounding_work_[i];
+    }
+    return total;
+}
+
+EnergyBreakdown BatchCollisions::energy(std::uint32_t k) const {
+    return energy_breakdown(engine_.particles(k), coefficients_[k], engine_.contacts(k));
+}
+
+void BatchCollisions::advance(std::uint64_t max_steps, const std::function<bool()>& stop) {
+    for (std::uint32_t k = 0; k < size(); ++k) {
+        BatchCollisionState& st = state_[k];
+        st.limit = max_steps > std::numeric_limits<std::uint64_t>::max() - st.step
+                       ? std::numeric_limits<std::uint64_t>::max()
+                       : st.step + max_steps;
+    }
+    while (true) {
+        bool any = false;
+        for (std::uint32_t k = 0; k < size(); ++k) {
+            any = any || (!ended(k) && batch_collision_runs(state_[k]));
+        }
+        if (!any) {
+            break;
+        }
+        run_kernels();
+        for (std::uint32_t k = 0; k < size(); ++k) {
+            if (!ended(k)) {
+                judge(k, stop);
+            }
+        }
+    }
+}
+
+void BatchCollisions::judge(std::uint32_t k, const std::function<bool()>& stop) {
+    BatchCollisionState& st = state_[k];
+    BatchCollisionRun& run = runs_[k];
+    const std::string at = "step " + std::to_string(st.step) + ": ";
+    if (engine_.overflowed(k)) {
+        // Not a numerical failure (a smaller dt would not help): the engine's
+        // capacity. Never a silent loss of loading history.
+        throw Error("batched collision: " + at + "a monomer had more than " +
+                    std::to_string(engine_.slots()) +
+                    " contacts at once, more than the engine's history table holds");
+    }
+    if (st.outcome == batch_failed_overlap) {
+        const ParticleState p = engine_.particles(k);
+        for (const Contact& c : engine_.contacts(k)) {
+            const double overlap = p.radius_cm[c.a] + p.radius_cm[c.b] - c.distance_cm;
+            if (!(overlap <= st.half_r_min_cm)) {
+                run.failure = at + "overlap " + format_exact(overlap) + " cm of monomers " +
+                              std::to_string(c.a) + " and " + std::to_string(c.b) +
+                              " exceeds 0.5 r_min = " + format_exact(st.half_r_min_cm) + " cm";
+                break;
+            }
+        }
+        run.end = BatchRunEnd::failed;
+        run.steps = st.step;
+        return;
+    }
+    if (st.outcome == batch_failed_not_finite) {
+        run.end = BatchRunEnd::failed;
+        run.failure = at + "a position, velocity or spin is not finite";
+        run.steps = st.step;
+        return;
+    }
+    if (st.energy_due != 0u) {
+        st.energy_due = 0u;
+        watch_[k].set_rounding_work(rounding_work(k));
+        if (std::string failure = watch_[k].check_energy(energy(k)); !failure.empty()) {
+            run.end = BatchRunEnd::failed;
+            run.failure = at + failure;
+            run.steps = st.step;
+            return;
+        }
+        if (st.outcome == batch_running && stop && stop()) {
+            run.end = BatchRunEnd::stopped;
+            run.steps = st.step;
+            return;
+        }
+    }
+    if (st.outcome == batch_missed) {
+        run.end = BatchRunEnd::missed;
+        run.steps = st.step;
+    } else if (st.outcome == batch_settled) {
+        finish(k);
+    }
+}
+
+void BatchCollisions::finish(std::uint32_t k) {
+    const BatchCollisionState& st = state_[k];
+    BatchCollisionRun& run = runs_[k];
+    run.steps = st.step;
+    FailureWatch& watch = watch_[k];
+    watch.set_rounding_work(rounding_work(k));
+    if (std::string failure = watch.check_energy(energy(k)); !failure.empty()) {
+        run.end = BatchRunEnd::failed;
+        run.failure = "end: " + failure;
+        return;
+    }
+    ParticleState p = engine_.particles(k);
+    for (const AlignedVector* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz}) {
+        for (const double value : *v) {
+            if (!std::isfinite(value)) {
+                run.end = BatchRunEnd::failed;
+                run.failure = "end: a position, velocity or spin is not finite";
+                return;
+            }
+        }
+    }
+    run.end = BatchRunEnd::settled;
+    run.first_contact_step = st.first_contact_step;
+    run.contact_travel_cm = st.contact_travel_cm;
+    run.energy_change_erg = watch.energy_change();
+    run.energy_rise_erg = watch.energy().largest_rise_erg;
+    run.energy_window_rise_erg = watch.energy().largest_window_rise_erg;
+    run.particles = std::move(p);
+    run.contacts = engine_.contacts(k);
+}
+
+#if !DUSTGROW_BATCH_CUDA
+std::string cuda_collision_steps(const BatchView&, const BatchCollisionView&, std::uint32_t,
+                                 unsigned) {
+    return "this dustgrow was built without CUDA";
+}
+#endif
+
+} // namespace dustgrow

@@ -1,0 +1,297 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Placed collisions on the batched engine (issue 17): each collision's
+// events and end state in batches of 1, 7 and 64 of mixed sizes and phases
+// are those of the same collision run alone, bit for bit, however the steps
+// are split; the events are the ones the CPU path names (a miss, an overlap
+// failure, the settle window, the early end); the CUDA back end equals the
+// host's where a GPU is present and is a clear error where it is not.
+#include "dustgrow/core/error.hpp"
+#include "dustgrow/core/random.hpp"
+#include "dustgrow/growth/batch_collisions.hpp"
+#include "dustgrow/growth/sampling.hpp"
+#include "dustgrow/physics/stiffness.hpp"
+
+#include "bits.hpp"
+#include "clusters.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace dustgrow {
+namespace {
+
+using testing::same_bits;
+
+constexpr double r0 = 1.0e-5;
+
+enum class Aim { at_target, away, overlapping };
+
+/// A target of n monomers at rest (random_cluster) and a projectile of r0
+/// upstream of it, just short of touching it, moving at `speed` towards it (or
+/// away from it), with the CPU path's coefficients, step and limits.
+BatchCollisionSetup placed(std::uint64_t seed, std::size_t n, double speed, Aim aim,
+                           PhysicsParameters physics, bool lognormal = false,
+                           double dt_scale = 1.0) {
+    ParticleState p = testing::random_cluster(n, seed, lognormal, 1e-3, 0.0);
+    const Vec3 com = centre_of_mass(p);
+    double reach = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        reach = std::max(reach, norm(p.position(i) - com) + p.radius_cm[i]);
+    }
+    RandomStream rng(seed, 13, 0, 0);
+    const Vec3 direction = testing::random_direction(rng);
+    // Aimed at the monomer farthest upstream, starting 0.03 r0 (or, where
+    // another monomer is nearer, more) short of touching any monomer.
+    std::size_t front = 0;
+    for (std::size_t i = 1; i < p.size(); ++i) {
+        if (dot(p.position(i) - p.position(front), direction) < 0.0) {
+            front = i;
+        }
+    }
+    Vec3 start = p.position(front) - direction * (p.radius_cm[front] + 1.03 * r0);
+    if (aim == Aim::overlapping) { // pressed 0.6 r0 into the front monomer
+        start = p.position(front) - direction * (p.radius_cm[front] + 0.4 * r0);
+    }
+    for (bool clear = aim == Aim::overlapping; !clear;) {
+        clear = true;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            if (norm(start - p.position(i)) < p.radius_cm[i] + 1.03 * r0) {
+                start -= direction * (0.01 * r0);
+                clear = false;
+            }
+        }
+    }
+    p.add(start, direction * (aim == Aim::at_target ? speed : -speed), {}, r0,
+          physics.density_g_cm3);
+    const auto [r_min, r_max] = p.radius_range();
+    const StiffnessAndStep springs =
+        stiffness_and_step(physics, r_min, r_max, reference_speed_cm_s(speed));
+    BatchCollisionSetup s;
+    s.coefficients = pair_coefficients(physics, springs);
+    s.coefficients.exact_index = static_cast<std::uint32_t>(n);
+    s.dt_s = springs.dt_s * dt_scale;
+    // Windows in steps (short, so that the test takes seconds): settle 3000
+    // steps; the early end's least contact and stable times 300 steps each.
+    physics.settle_time_s = 3000.0 * s.dt_s;
+    if (physics.settle_energy_fraction > 0.0) {
+        physics.min_contact_time_s = 300.0 * s.dt_s;
+        physics.stable_time_s = 300.0 * s.dt_s;
+    }
+    s.physics = physics;
+    s.miss_distance_cm = 2.0 * (reach + 4.0 * r0);
+    s.settle_steps = static_cast<std::uint64_t>(std::ceil(physics.settle_time_s / s.dt_s));
+    s.approach_steps = static_cast<std::uint64_t>(std::ceil(50000.0 * s.dt_s / s.dt_s));
+    s.particles = std::move(p);
+    return s;
+}
+
+PhysicsParameters short_windows() {
+    return paper_profile(); // placed() shortens the windows
+}
+
+/// The mixed scenes: sizes 3 to 9, both radius distributions, hits and
+/// misses, the paper profile, the cut-off and the early end rule, and one
+/// failure (a step 40 times too long).
+std::vector<BatchCollisionSetup> scenes(std::size_t count) {
+    std::vector<BatchCollisionSetup> out;
+    for (std::size_t k = 0; out.size() < count; ++k) {
+        PhysicsParameters physics = short_windows();
+        if (k % 5 == 3) {
+            physics.vdw_cutoff_radii = 1.0;
+        }
+        if (k % 7 == 4) { // the early end rule, with windows it can close within
+            physics.settle_energy_fraction = 100.0;
+        }
+        const Aim aim = k % 6 == 5 ? Aim::away : Aim::at_target;
+        const double dt_scale = k % 11 == 7 ? 400.0 : 1.0;
+        out.push_back(placed(100 + k, 3 + k % 7, 30.0 + 10.0 * static_cast<double>(k % 4), aim,
+                             physics, k % 2 == 1, dt_scale));
+    }
+    return out;
+}
+
+BatchCollisionRun alone(const BatchCollisionSetup& setup) {
+    BatchCollisions batch;
+    batch.add(setup);
+    batch.advance(std::numeric_limits<std::uint64_t>::max());
+    EXPECT_TRUE(batch.ended(0));
+    return batch.run(0);
+}
+
+void expect_same(const BatchCollisionRun& a, const BatchCollisionRun& b, const std::string& what) {
+    SCOPED_TRACE(what);
+    EXPECT_EQ(a.end, b.end);
+    EXPECT_EQ(a.failure, b.failure);
+    EXPECT_EQ(a.steps, b.steps);
+    EXPECT_EQ(a.first_contact_step, b.first_contact_step);
+    EXPECT_EQ(std::memcmp(&a.contact_travel_cm, &b.contact_travel_cm, sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(&a.energy_change_erg, &b.energy_change_erg, sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(&a.energy_rise_erg, &b.energy_rise_erg, sizeof(double)), 0);
+    const ParticleState& p = a.particles;
+    const ParticleState& q = b.particles;
+    for (const auto member :
+         {&ParticleState::x, &ParticleState::y, &ParticleState::z, &ParticleState::vx,
+          &ParticleState::wz, &ParticleState::fx, &ParticleState::ty}) {
+        EXPECT_TRUE(same_bits(p.*member, q.*member));
+    }
+    ASSERT_EQ(a.contacts.size(), b.contacts.size());
+    for (std::size_t k = 0; k < a.contacts.size(); ++k) {
+        EXPECT_EQ(a.contacts[k].a, b.contacts[k].a);
+        EXPECT_EQ(a.contacts[k].b, b.contacts[k].b);
+        EXPECT_EQ(a.contacts[k].distance_cm, b.contacts[k].distance_cm);
+    }
+}
+
+TEST(BatchCollisions, EachCollisionInABatchIsTheCollisionAloneForAnySplitOfTheSteps) {
+    const std::vector<BatchCollisionSetup> all = scenes(64);
+    std::vector<BatchCollisionRun> single;
+    for (const BatchCollisionSetup& s : all) {
+        single.push_back(alone(s));
+    }
+    // The scenes cover every end and the early end rule's closing.
+    int settled = 0, missed = 0, failed = 0, early = 0;
+    for (std::size_t k = 0; k < all.size(); ++k) {
+        const BatchCollisionRun& r = single[k];
+        settled += r.end == BatchRunEnd::settled;
+        missed += r.end == BatchRunEnd::missed;
+        failed += r.end == BatchRunEnd::failed;
+        early += r.end == BatchRunEnd::settled && all[k].physics.settle_energy_fraction > 0.0 &&
+                 r.steps - r.first_contact_step < all[k].settle_steps;
+    }
+    EXPECT_GE(settled, 30);
+    EXPECT_GE(missed, 5);
+    EXPECT_GE(failed, 3);
+    EXPECT_GE(early, 2);
+    // Batches of 7 (with B systems added in reverse) and of 64, advanced in
+    // chunks of 1, 37 and 1000 steps: every collision as alone.
+    for (const std::uint64_t chunk : {std::uint64_t{1}, std::uint64_t{37}, std::uint64_t{1000}}) {
+        for (const std::size_t b : {std::size_t{7}, std::size_t{64}}) {
+            if (chunk == 1 && b == 64) {
+                continue; // the slowest split on the largest batch adds nothing
+            }
+            BatchCollisions batch;
+            std::vector<std::size_t> order;
+            for (std::size_t k = 0; k < b; ++k) {
+                order.push_back(b == 7 ? b - 1 - k : k);
+                batch.add(all[order.back()]);
+            }
+            std::uint64_t rounds = 0;
+            bool all_ended = false;
+            while (!all_ended) {
+                batch.advance(chunk);
+                ++rounds;
+                all_ended = true;
+                for (std::uint32_t k = 0; k < b; ++k) {
+                    all_ended = all_ended && batch.ended(k);
+                }
+                ASSERT_LT(rounds, 10'000'000u);
+            }
+            for (std::uint32_t k = 0; k < b; ++k) {
+                expect_same(single[order[k]], batch.run(k),
+                            "batch of " + std::to_string(b) + ", chunk " + std::to_string(chunk) +
+                                ", collision " + std::to_string(order[k]));
+            }
+        }
+    }
+}
+
+TEST(BatchCollisions, EventsAreNamedAsOnTheCpuPath) {
+    const PhysicsParameters physics = short_windows();
+    // A projectile moving away recedes past the miss distance.
+    const BatchCollisionRun miss = alone(placed(7, 5, 30.0, Aim::away, physics));
+    EXPECT_EQ(miss.end, BatchRunEnd::missed);
+    EXPECT_GT(miss.steps, 0u);
+    EXPECT_EQ(miss.steps % batch_sparse_check_every, 0u); // checked every 64 steps
+    // A slow hit sticks and settles settle_steps after its first contact.
+    const BatchCollisionSetup hit_setup = placed(7, 5, 3.0, Aim::at_target, physics);
+    const BatchCollisionRun hit = alone(hit_setup);
+    ASSERT_EQ(hit.end, BatchRunEnd::settled);
+    EXPECT_GT(hit.first_contact_step, 0u);
+    EXPECT_EQ(hit.steps, hit.first_contact_step + hit_setup.settle_steps);
+    EXPECT_GT(hit.contact_travel_cm, 0.0);
+    EXPECT_LE(hit.energy_change_erg, 0.0); // E_low only falls
+    // The contacts given back are the end state's overlapping pairs, each
+    // once, sorted, with its distance.
+    const ParticleState& q = hit.particles;
+    std::size_t k = 0;
+    for (std::uint32_t a = 0; a < q.size(); ++a) {
+        for (std::uint32_t b = a + 1; b < q.size(); ++b) {
+            const double d = norm(q.position(b) - q.position(a));
+            if (d < q.radius_cm[a] + q.radius_cm[b]) {
+                ASSERT_LT(k, hit.contacts.size());
+                EXPECT_EQ(hit.contacts[k].a, a);
+                EXPECT_EQ(hit.contacts[k].b, b);
+                EXPECT_DOUBLE_EQ(hit.contacts[k].distance_cm, d);
+                ++k;
+            }
+        }
+    }
+    EXPECT_EQ(k, hit.contacts.size());
+    // An overlap above 0.5 r_min fails at once, in the CPU path's words with
+    // the step and the pair.
+    const BatchCollisionRun fail = alone(placed(7, 5, 30.0, Aim::overlapping, physics));
+    ASSERT_EQ(fail.end, BatchRunEnd::failed);
+    EXPECT_EQ(fail.steps, 1u);
+    EXPECT_EQ(fail.failure.rfind("step 1: overlap ", 0), 0u) << fail.failure;
+    EXPECT_NE(fail.failure.find(" and 5 exceeds 0.5 r_min = "), std::string::npos) << fail.failure;
+    // A step 400 times too long creates energy: the energy rule's failure at
+    // the first check, judged on the host.
+    const BatchCollisionRun unstable =
+        alone(placed(7, 5, 30.0, Aim::at_target, physics, false, 400));
+    ASSERT_EQ(unstable.end, BatchRunEnd::failed);
+    EXPECT_EQ(unstable.failure.rfind("step 1024: E_low rose ", 0), 0u) << unstable.failure;
+    // A stop request ends a running collision at its next energy check.
+    BatchCollisions stopping;
+    PhysicsParameters long_window = physics;
+    long_window.settle_time_s = 1e-5;
+    stopping.add(placed(7, 5, 30.0, Aim::at_target, long_window));
+    stopping.advance(std::numeric_limits<std::uint64_t>::max(), [] { return true; });
+    ASSERT_TRUE(stopping.ended(0));
+    EXPECT_EQ(stopping.run(0).end, BatchRunEnd::stopped);
+    EXPECT_EQ(stopping.run(0).steps, batch_energy_check_every);
+}
+
+TEST(BatchCollisions, CudaBackEndEqualsTheHostOrSaysWhatIsMissing) {
+    std::string why;
+    if (!batch_backend_available(BatchBackend::cuda, why)) {
+        EXPECT_FALSE(why.empty());
+        try {
+            BatchCollisions batch(BatchBackend::cuda);
+            FAIL() << "a cuda back end without a GPU was accepted";
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("cuda"), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+        }
+        return;
+    }
+    // A GPU is here: the device runs the host's bits.
+    const std::vector<BatchCollisionSetup> all = scenes(12);
+    BatchCollisions host;
+    BatchCollisions cuda(BatchBackend::cuda);
+    for (const BatchCollisionSetup& s : all) {
+        host.add(s);
+        cuda.add(s);
+    }
+    host.advance(std::numeric_limits<std::uint64_t>::max());
+    cuda.advance(std::numeric_limits<std::uint64_t>::max());
+    for (std::uint32_t k = 0; k < all.size(); ++k) {
+        expect_same(host.run(k), cuda.run(k), "cuda collision " + std::to_string(k));
+    }
+}
+
+TEST(BatchCollisions, BadSetupsAreRefused) {
+    BatchCollisions batch;
+    BatchCollisionSetup lonely = placed(1, 3, 30.0, Aim::at_target, short_windows());
+    lonely.particles = testing::random_cluster(1, 1);
+    EXPECT_THROW(batch.add(lonely), InputError);
+    EXPECT_THROW(parse_batch_backend("opencl"), InputError);
+    EXPECT_EQ(parse_batch_backend("cuda"), BatchBackend::cuda);
+}
+
+} // namespace
+} // namespace dustgrow
