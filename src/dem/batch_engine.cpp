@@ -66,6 +66,74 @@ std::uint32_t BatchEngine::add(const ParticleState& p, PairCoefficients coeffici
     return s;
 }
 
+void BatchEngine::keep_only(const std::vector<bool>& keep) {
+    if (keep.size() != systems()) {
+        throw InputError("systems to keep", std::to_string(keep.size()),
+                         std::to_string(systems()) + " (one entry per system)");
+    }
+    std::vector<std::uint32_t> offset{0};
+    for (std::uint32_t s = 0; s < systems(); ++s) {
+        if (keep[s]) {
+            offset.push_back(offset.back() + (offset_[s + 1] - offset_[s]));
+        }
+    }
+    const auto compact = [&](auto& v, std::size_t per_monomer) {
+        std::uint32_t kept = 0;
+        for (std::uint32_t s = 0; s < systems(); ++s) {
+            if (!keep[s]) {
+                continue;
+            }
+            // Forward, to a start at or before the old one: never overwrites
+            // what is still to be moved.
+            const std::size_t from = std::size_t{offset_[s]} * per_monomer;
+            const std::size_t to = std::size_t{offset[kept]} * per_monomer;
+            const std::size_t count = std::size_t{offset_[s + 1] - offset_[s]} * per_monomer;
+            for (std::size_t e = 0; e < count; ++e) {
+                v[to + e] = v[from + e];
+            }
+            ++kept;
+        }
+        v.resize(offset.back() * per_monomer);
+    };
+    // Partners are indices into the batch: re-based to their system's new start.
+    for (int b = 0; b < 2; ++b) {
+        std::uint32_t kept = 0;
+        for (std::uint32_t s = 0; s < systems(); ++s) {
+            if (!keep[s]) {
+                continue;
+            }
+            for (std::size_t e = std::size_t{offset_[s]} * slots_;
+                 e < std::size_t{offset_[s + 1]} * slots_; ++e) {
+                if (partner_[b][e] != batch_no_partner) {
+                    partner_[b][e] = partner_[b][e] - offset_[s] + offset[kept];
+                }
+            }
+            ++kept;
+        }
+        compact(partner_[b], slots_);
+        compact(distance_[b], slots_);
+    }
+    for (AlignedVector* v : {&x_,  &y_,      &z_,    &vx_,      &vy_,          &vz_,          &wx_,
+                             &wy_, &wz_,     &fx_,   &fy_,      &fz_,          &tx_,          &ty_,
+                             &tz_, &radius_, &mass_, &inertia_, &kick_linear_, &kick_angular_}) {
+        compact(*v, 1);
+    }
+    const auto per_system = [&](auto& v) {
+        std::uint32_t kept = 0;
+        for (std::uint32_t s = 0; s < v.size(); ++s) {
+            if (keep[s]) {
+                v[kept++] = v[s];
+            }
+        }
+        v.resize(kept);
+    };
+    per_system(coefficients_);
+    per_system(evaluations_);
+    per_system(steps_);
+    per_system(overflow_);
+    offset_ = std::move(offset);
+}
+
 void BatchEngine::require_system(std::uint32_t s) const {
     if (s >= systems()) {
         throw InputError("batch system", std::to_string(s),

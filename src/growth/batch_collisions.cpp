@@ -53,7 +53,7 @@ BatchCollisions::BatchCollisions(BatchBackend backend, std::uint32_t slots)
     }
 }
 
-std::uint32_t BatchCollisions::add(const BatchCollisionSetup& setup) {
+std::uint32_t BatchCollisions::add(const BatchCollisionSetup& setup, std::function<bool()> stop) {
     const ParticleState& p = setup.particles;
     if (p.size() < 2) {
         throw InputError("monomers of a batched collision", std::to_string(p.size()),
@@ -85,8 +85,70 @@ std::uint32_t BatchCollisions::add(const BatchCollisionSetup& setup) {
     coefficients.time_step_s = setup.dt_s;
     coefficients_.push_back(coefficients);
     runs_.emplace_back();
+    stop_.push_back(std::move(stop));
     watch_.emplace_back(r_min, setup.physics, energy(k).lower_bound());
     return k;
+}
+
+std::uint32_t BatchCollisions::running() const {
+    std::uint32_t count = 0;
+    for (std::uint32_t k = 0; k < size(); ++k) {
+        count += ended(k) ? 0u : 1u;
+    }
+    return count;
+}
+
+std::vector<std::optional<std::uint32_t>>
+BatchCollisions::keep_only(const std::vector<bool>& keep) {
+    if (keep.size() != size()) {
+        throw InputError("collisions to keep", std::to_string(keep.size()),
+                         std::to_string(size()) + " (one entry per collision)");
+    }
+    // The per-monomer arrays first, from the old layout.
+    const std::size_t n = engine_.monomers();
+    std::vector<bool> monomer_kept(n, false);
+    for (std::uint32_t k = 0; k < size(); ++k) {
+        for (std::uint32_t i = engine_.first_monomer(k); i < engine_.first_monomer(k + 1); ++i) {
+            monomer_kept[i] = keep[k];
+        }
+    }
+    for (AlignedVector* v : {&drift_error_x_, &drift_error_y_, &drift_error_z_, &work_old_,
+                             &kinetic_, &rounding_work_}) {
+        std::size_t to = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (monomer_kept[i]) {
+                (*v)[to++] = (*v)[i];
+            }
+        }
+        v->resize(to);
+    }
+    std::vector<std::uint32_t> old_begin;
+    for (std::uint32_t k = 0; k < size(); ++k) {
+        old_begin.push_back(engine_.first_monomer(k));
+    }
+    engine_.keep_only(keep);
+    std::vector<std::optional<std::uint32_t>> map(keep.size());
+    std::uint32_t to = 0;
+    for (std::uint32_t k = 0; k < keep.size(); ++k) {
+        if (!keep[k]) {
+            continue;
+        }
+        map[k] = to;
+        BatchCollisionState st = state_[k];
+        st.projectile = st.projectile - old_begin[k] + engine_.first_monomer(to);
+        state_[to] = st;
+        coefficients_[to] = coefficients_[k];
+        watch_[to] = watch_[k];
+        runs_[to] = std::move(runs_[k]);
+        stop_[to] = std::move(stop_[k]);
+        ++to;
+    }
+    state_.resize(to);
+    coefficients_.resize(to);
+    watch_.erase(watch_.begin() + to, watch_.end());
+    runs_.resize(to);
+    stop_.resize(to);
+    return map;
 }
 
 BatchCollisionView BatchCollisions::collision_view() {
@@ -144,7 +206,7 @@ EnergyBreakdown BatchCollisions::energy(std::uint32_t k) const {
     return energy_breakdown(engine_.particles(k), coefficients_[k], engine_.contacts(k));
 }
 
-void BatchCollisions::advance(std::uint64_t max_steps, const std::function<bool()>& stop) {
+void BatchCollisions::advance(std::uint64_t max_steps) {
     for (std::uint32_t k = 0; k < size(); ++k) {
         BatchCollisionState& st = state_[k];
         st.limit = max_steps > std::numeric_limits<std::uint64_t>::max() - st.step
@@ -162,13 +224,13 @@ void BatchCollisions::advance(std::uint64_t max_steps, const std::function<bool(
         run_kernels();
         for (std::uint32_t k = 0; k < size(); ++k) {
             if (!ended(k)) {
-                judge(k, stop);
+                judge(k);
             }
         }
     }
 }
 
-void BatchCollisions::judge(std::uint32_t k, const std::function<bool()>& stop) {
+void BatchCollisions::judge(std::uint32_t k) {
     BatchCollisionState& st = state_[k];
     BatchCollisionRun& run = runs_[k];
     const std::string at = "step " + std::to_string(st.step) + ": ";
@@ -209,7 +271,7 @@ void BatchCollisions::judge(std::uint32_t k, const std::function<bool()>& stop) 
             run.steps = st.step;
             return;
         }
-        if (st.outcome == batch_running && stop && stop()) {
+        if (st.outcome == batch_running && stop_[k] && stop_[k]()) {
             run.end = BatchRunEnd::stopped;
             run.steps = st.step;
             return;

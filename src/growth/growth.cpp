@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "dustgrow/growth/growth.hpp"
 
+#include "coroutine_task.hpp"
 #include "dustgrow/growth/approach.hpp"
 #include "dustgrow/growth/batch_collisions.hpp"
 #include "dustgrow/growth/failure_watch.hpp"
@@ -16,7 +17,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <coroutine>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -149,14 +152,27 @@ struct CollisionRun {
 /// for bit (GrowthControl::advance_steps; tested).
 class CollisionIntegration {
 public:
+    /// `shared`: with physics.engine = batched, the batch the run joins (an
+    /// engine with many growths in flight advances it); nullptr: a batch of
+    /// its own.
     CollisionIntegration(std::uint32_t index, ParticleState particles, const ContactList& history,
                          const PhysicsParameters& physics, double speed_cm_s, double dt_divisor,
                          double miss_distance_cm, double approach_limit_s,
-                         const GrowthControl& control, bool announce);
+                         const GrowthControl& control, bool announce,
+                         BatchCollisions* shared = nullptr);
 
     /// Takes at most max_steps steps; true once the run has ended (result()).
+    /// In a shared batch it takes none (the batch's owner advances it) and
+    /// says whether the run has ended there.
     bool advance(std::uint64_t max_steps);
     CollisionRun& result() { return run_; }
+    /// Whether the run is in a batch another owner advances.
+    bool in_shared_batch() const { return batch_ != nullptr && !own_batch_; }
+    /// After BatchCollisions::keep_only(): the run's new index there.
+    void renumber(const std::vector<std::optional<std::uint32_t>>& map) {
+        batch_index_ = *map.at(batch_index_);
+    }
+    std::uint32_t batch_index() const { return batch_index_; }
 
 private:
     /// Ends the run after its last step: the end checks and the state.
@@ -170,8 +186,11 @@ private:
     const GrowthControl& control_;
     double miss_distance_cm_ = 0.0;
     std::uint32_t projectile_ = 0;
-    /// physics.engine = batched: the run is collision 0 of a batch of one.
-    std::optional<BatchCollisions> batch_;
+    /// physics.engine = batched: the run is collision batch_index_ of
+    /// *batch_, its own batch of one or a shared one.
+    std::optional<BatchCollisions> own_batch_;
+    BatchCollisions* batch_ = nullptr;
+    std::uint32_t batch_index_ = 0;
     std::optional<System> system_;
     std::optional<FailureWatch> watch_;
     std::optional<SettleRule> early_end_;
@@ -186,7 +205,7 @@ CollisionIntegration::CollisionIntegration(std::uint32_t index, ParticleState pa
                                            const PhysicsParameters& physics, double speed_cm_s,
                                            double dt_divisor, double miss_distance_cm,
                                            double approach_limit_s, const GrowthControl& control,
-                                           bool announce)
+                                           bool announce, BatchCollisions* shared)
     : physics_(physics)
     , control_(control)
     , miss_distance_cm_(miss_distance_cm) {
@@ -229,9 +248,14 @@ CollisionIntegration::CollisionIntegration(std::uint32_t index, ParticleState pa
     settle_steps_ = static_cast<std::uint64_t>(std::ceil(physics.settle_time_s / dt));
     approach_steps_ = static_cast<std::uint64_t>(std::ceil(approach_limit_s / dt));
     if (physics.engine == Engine::batched) {
-        batch_.emplace(control.batch_backend);
-        batch_->add({std::move(particles), coefficients, dt, physics, miss_distance_cm,
-                     settle_steps_, approach_steps_});
+        if (shared == nullptr) {
+            own_batch_.emplace(control.batch_backend);
+            shared = &*own_batch_;
+        }
+        batch_ = shared;
+        batch_index_ = batch_->add({std::move(particles), coefficients, dt, physics,
+                                    miss_distance_cm, settle_steps_, approach_steps_},
+                                   [&control] { return stop_requested(control); });
         return;
     }
     system_.emplace(std::move(particles), coefficients, dt, control.force_loop, history);
@@ -303,11 +327,13 @@ bool CollisionIntegration::advance(std::uint64_t max_steps) {
 }
 
 bool CollisionIntegration::advance_batched(std::uint64_t max_steps) {
-    batch_->advance(max_steps, [this] { return stop_requested(control_); });
-    if (!batch_->ended(0)) {
+    if (own_batch_) {
+        own_batch_->advance(max_steps);
+    }
+    if (!batch_->ended(batch_index_)) {
         return false;
     }
-    BatchCollisionRun& batched = batch_->run(0);
+    BatchCollisionRun& batched = batch_->run(batch_index_);
     switch (batched.end) {
     case BatchRunEnd::settled:
         run_.end = RunEnd::settled;
@@ -356,26 +382,65 @@ void CollisionIntegration::finish() {
     run_.contacts = system.contacts();
 }
 
-/// Integrates one placed collision to its end, GrowthControl::advance_steps
-/// steps at a time (0: all at once).
-CollisionRun run_collision(std::uint32_t index, ParticleState particles, const ContactList& history,
-                           const PhysicsParameters& physics, double speed_cm_s, double dt_divisor,
-                           double miss_distance_cm, double approach_limit_s,
-                           const GrowthControl& control, bool announce) {
-    CollisionIntegration integration(index, std::move(particles), history, physics, speed_cm_s,
-                                     dt_divisor, miss_distance_cm, approach_limit_s, control,
-                                     announce);
+/// A placed collision's run that a growth awaits (GrowthBatch's in-flight
+/// runs, or none).
+struct PendingRun {
+    CollisionIntegration* integration;
+    std::coroutine_handle<> waiting;
+};
+
+/// Where a growth's placed collisions run: alone (nullptr), or in the shared
+/// batch of a GrowthBatch, whose driver advances it and resumes the growths
+/// whose runs have ended.
+struct SharedBatch {
+    BatchCollisions batch;
+    std::vector<PendingRun> pending;
+    explicit SharedBatch(BatchBackend backend)
+        : batch(backend) {}
+};
+
+/// Awaiting it integrates one placed collision to its end: at once,
+/// GrowthControl::advance_steps steps at a time (0: all at once), when the
+/// run is alone; in the shared batch otherwise, the growth suspended until
+/// the batch's driver has advanced the run to its end.
+struct CollisionRunAwaitable {
+    std::unique_ptr<CollisionIntegration> integration;
+    SharedBatch* shared;
+    std::uint64_t chunk;
+
+    bool await_ready() {
+        if (!integration->in_shared_batch()) {
+            while (!integration->advance(chunk)) {
+            }
+            return true;
+        }
+        return integration->advance(0); // ended before it started (the rigid approach)
+    }
+    void await_suspend(std::coroutine_handle<> growth) {
+        shared->pending.push_back({integration.get(), growth});
+    }
+    CollisionRun await_resume() { return std::move(integration->result()); }
+};
+
+CollisionRunAwaitable run_collision(std::uint32_t index, ParticleState particles,
+                                    const ContactList& history, const PhysicsParameters& physics,
+                                    double speed_cm_s, double dt_divisor, double miss_distance_cm,
+                                    double approach_limit_s, const GrowthControl& control,
+                                    bool announce, SharedBatch* shared) {
     const std::uint64_t chunk = control.advance_steps == 0
                                     ? std::numeric_limits<std::uint64_t>::max()
                                     : control.advance_steps;
-    while (!integration.advance(chunk)) {
-    }
-    return std::move(integration.result());
+    return {std::make_unique<CollisionIntegration>(index, std::move(particles), history, physics,
+                                                   speed_cm_s, dt_divisor, miss_distance_cm,
+                                                   approach_limit_s, control, announce,
+                                                   shared == nullptr ? nullptr : &shared->batch),
+            shared, chunk};
 }
 
-/// One collision of §6.2: returns false if asked to stop before it finished
+/// One collision of §6.2: gives false if asked to stop before it finished
 /// (the state is then unchanged).
-bool collide_once(GrowthState& state, const GrowthControl& control) {
+detail::Task<bool> collide_once(GrowthState& state, const GrowthControl& control,
+                                SharedBatch* shared) {
     const auto start = Clock::now();
     const GrowthParameters& parameters = state.parameters;
     const PhysicsParameters& physics = parameters.physics;
@@ -440,8 +505,9 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                           placement.direction * (start_speed * target_mass / (target_mass + mass)),
                           {}, radius, physics.density_g_cm3);
             while (true) { // numerical failures: redo with dt halved
-                run = run_collision(index, particles, state.contacts, physics, speed, dt_divisor,
-                                    miss_distance, approach_limit, control, announce);
+                run = co_await run_collision(index, particles, state.contacts, physics, speed,
+                                             dt_divisor, miss_distance, approach_limit, control,
+                                             announce, shared);
                 announce = false;
                 record.rigid_approach_steps += run.rigid_steps;
                 if (run.end != RunEnd::failed) {
@@ -464,7 +530,7 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                 }
             }
             if (run.end == RunEnd::stopped) {
-                return false;
+                co_return false;
             }
             if (run.end == RunEnd::missed) {
                 ++record.misses;
@@ -475,6 +541,21 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
                                                 std::to_string(run.steps) +
                                                 " steps (the projectile receded or never "
                                                 "arrived); new direction and offset");
+                }
+                // Placements that all miss (a step so long that the
+                // projectile passes through the target) never end the loop by
+                // themselves: a stop request is heard between them, and a
+                // bounded count ends the collision with the reason.
+                constexpr std::uint32_t max_misses = 100000;
+                if (record.misses == max_misses) {
+                    throw NumericalError(
+                        "collision " + std::to_string(index) + ": " + std::to_string(max_misses) +
+                        " placements in a row missed (dt " + format_exact(run.dt_s) +
+                        " s; the projectile may pass through the target in a step: is dt_factor " +
+                        format_exact(physics.dt_factor) + " too large?)");
+                }
+                if (stop_requested(control)) {
+                    co_return false;
                 }
                 continue;
             }
@@ -506,7 +587,7 @@ bool collide_once(GrowthState& state, const GrowthControl& control) {
     }
     record.wall_s = seconds_since(start);
     state.collisions.push_back(record);
-    return true;
+    co_return true;
 }
 
 /// One addition of §9: ballistic flight from an isotropic direction with an
@@ -754,7 +835,12 @@ GrowthState start_growth(const GrowthParameters& parameters) {
     return state;
 }
 
-GrowthStatus continue_growth(GrowthState& state, const GrowthControl& control) {
+namespace {
+
+/// The growth from its state to its end (or to a stop): continue_growth()'s
+/// body, a coroutine so that a GrowthBatch can hold it in flight.
+detail::Task<GrowthStatus> grow_task(GrowthState& state, const GrowthControl& control,
+                                     SharedBatch* shared) {
     if (control.checkpoint_every == 0) {
         throw InputError("checkpoint_every", "0", "[1, inf)");
     }
@@ -765,20 +851,20 @@ GrowthStatus continue_growth(GrowthState& state, const GrowthControl& control) {
             if (control.checkpoint) {
                 control.checkpoint(state);
             }
-            return GrowthStatus::stopped;
+            co_return GrowthStatus::stopped;
         }
         if (stop_requested(control)) {
             if (control.checkpoint) {
                 control.checkpoint(state);
             }
-            return GrowthStatus::stopped;
+            co_return GrowthStatus::stopped;
         }
         if (state.parameters.method == GrowthMethod::collision) {
-            if (!collide_once(state, control)) {
+            if (!co_await collide_once(state, control, shared)) {
                 if (control.checkpoint) {
                     control.checkpoint(state);
                 }
-                return GrowthStatus::stopped;
+                co_return GrowthStatus::stopped;
             }
         } else {
             stick_once(state);
@@ -814,12 +900,92 @@ GrowthStatus continue_growth(GrowthState& state, const GrowthControl& control) {
     }
     if (state.phase == GrowthPhase::relaxing) {
         if (relax(state, control) == GrowthStatus::stopped) {
-            return GrowthStatus::stopped;
+            co_return GrowthStatus::stopped;
         }
         centre(state.particles);
         state.phase = GrowthPhase::complete;
     }
-    return GrowthStatus::complete;
+    co_return GrowthStatus::complete;
+}
+
+} // namespace
+
+GrowthStatus continue_growth(GrowthState& state, const GrowthControl& control) {
+    detail::Task<GrowthStatus> task = grow_task(state, control, nullptr);
+    task.start(); // alone, every run is awaited to its end at once
+    return task.take();
+}
+
+struct GrowthBatch::Impl {
+    SharedBatch shared;
+    std::uint64_t advance_steps;
+    std::vector<detail::Task<GrowthStatus>> tasks;
+    Impl(BatchBackend backend, std::uint64_t steps)
+        : shared(backend)
+        , advance_steps(steps) {}
+};
+
+GrowthBatch::GrowthBatch(BatchBackend backend, std::uint64_t advance_steps)
+    : impl_(std::make_unique<Impl>(backend, advance_steps)) {
+    if (advance_steps == 0) {
+        throw InputError("advance_steps of a growth batch", "0", "[1, 2^64)");
+    }
+}
+
+GrowthBatch::~GrowthBatch() = default;
+
+void GrowthBatch::add(GrowthState& state, const GrowthControl& control) {
+    if (state.parameters.physics.engine != Engine::batched) {
+        throw InputError("engine of a batched growth",
+                         std::string(to_string(state.parameters.physics.engine)), "batched");
+    }
+    impl_->tasks.push_back(grow_task(state, control, &impl_->shared));
+}
+
+std::vector<GrowthBatch::Outcome> GrowthBatch::run() {
+    SharedBatch& shared = impl_->shared;
+    most_in_flight_ = 0;
+    for (detail::Task<GrowthStatus>& task : impl_->tasks) {
+        task.start(); // to its first collision's run (or its end)
+    }
+    while (!shared.pending.empty()) {
+        most_in_flight_ = std::max(most_in_flight_, shared.batch.running());
+        shared.batch.advance(impl_->advance_steps);
+        std::vector<std::coroutine_handle<>> ready;
+        std::vector<PendingRun> waiting;
+        for (const PendingRun& p : shared.pending) {
+            if (p.integration->advance(0)) {
+                ready.push_back(p.waiting);
+            } else {
+                waiting.push_back(p);
+            }
+        }
+        // The ended runs leave the batch (their results were taken above).
+        std::vector<bool> keep(shared.batch.size(), false);
+        for (const PendingRun& p : waiting) {
+            keep[p.integration->batch_index()] = true;
+        }
+        const auto map = shared.batch.keep_only(keep);
+        for (const PendingRun& p : waiting) {
+            p.integration->renumber(map);
+        }
+        shared.pending = std::move(waiting);
+        for (const std::coroutine_handle<> growth : ready) {
+            growth.resume(); // to its next run, or its end
+        }
+    }
+    std::vector<Outcome> outcomes;
+    for (detail::Task<GrowthStatus>& task : impl_->tasks) {
+        Outcome outcome;
+        try {
+            outcome.status = task.take();
+        } catch (...) {
+            outcome.error = std::current_exception();
+        }
+        outcomes.push_back(outcome);
+    }
+    impl_->tasks.clear();
+    return outcomes;
 }
 
 } // namespace dustgrow

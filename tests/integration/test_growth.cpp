@@ -274,6 +274,115 @@ TEST_P(GrowthProfiles, BatchedEngineGrowthsAreReproducibleAndResumable) {
     EXPECT_EQ(canonical_text(p).find("engine"), std::string::npos);
 }
 
+// Growths held in flight together on one batched engine (GrowthBatch): each
+// is the growth alone, bit for bit, for any company, number and split of the
+// steps; a growth that throws (a numerical failure after 3 halvings) ends
+// alone and the others finish; a growth stopped in the batch resumes alone.
+TEST(GrowthBatch, EachGrowthInFlightIsTheGrowthAlone) {
+    std::vector<GrowthParameters> all;
+    for (std::uint32_t k = 0; k < 5; ++k) {
+        GrowthParameters p =
+            quick(GrowthMethod::collision,
+                  k % 2 == 0 ? RadiusDistribution::constant : RadiusDistribution::lognormal,
+                  k % 3 == 0 ? 3.0 : 1000.0, 4 + k % 3, 20 + k);
+        p.physics.settle_time_s = k % 3 == 0 ? 1e-5 : 3e-6;
+        if (k == 3) {
+            apply_profile(p.physics, Profile::fast);
+        }
+        p.physics.engine = Engine::batched;
+        all.push_back(p);
+    }
+    std::vector<GrowthState> alone;
+    for (const GrowthParameters& p : all) {
+        alone.push_back(grow(p));
+    }
+    for (const std::uint64_t steps : {std::uint64_t{1000}, std::uint64_t{16384}}) {
+        for (const std::size_t count : {std::size_t{1}, all.size()}) {
+            GrowthBatch batch(BatchBackend::host, steps);
+            std::vector<GrowthState> states;
+            states.reserve(count);
+            const GrowthControl control;
+            for (std::size_t k = 0; k < count; ++k) {
+                states.push_back(start_growth(all[all.size() - count + k]));
+            }
+            for (GrowthState& s : states) {
+                batch.add(s, control);
+            }
+            const std::vector<GrowthBatch::Outcome> outcomes = batch.run();
+            ASSERT_EQ(outcomes.size(), count);
+            if (count > 1) {
+                EXPECT_GT(batch.most_in_flight(), 1u); // they really shared the batch
+            }
+            for (std::size_t k = 0; k < count; ++k) {
+                SCOPED_TRACE("growth " + std::to_string(k) + " of " + std::to_string(count) + ", " +
+                             std::to_string(steps) + " steps a round");
+                ASSERT_FALSE(outcomes[k].error);
+                EXPECT_EQ(outcomes[k].status, GrowthStatus::complete);
+                expect_identical(alone[all.size() - count + k], states[k]);
+            }
+        }
+    }
+    // One growth that fails numerically (a step far too long, 3 halvings
+    // do not save it) among others that finish.
+    GrowthParameters doomed = all[0];
+    doomed.physics.dt_factor = 20.0; // an unstable step still after 3 halvings
+    GrowthBatch batch;
+    std::vector<GrowthState> states = {start_growth(all[0]), start_growth(doomed),
+                                       start_growth(all[2])};
+    const GrowthControl control;
+    for (GrowthState& s : states) {
+        batch.add(s, control);
+    }
+    const std::vector<GrowthBatch::Outcome> outcomes = batch.run();
+    ASSERT_TRUE(outcomes[1].error);
+    EXPECT_THROW(std::rethrow_exception(outcomes[1].error), NumericalError);
+    ASSERT_FALSE(outcomes[0].error);
+    ASSERT_FALSE(outcomes[2].error);
+    expect_identical(alone[0], states[0]);
+    expect_identical(alone[2], states[2]);
+    // A CPU-engine growth is refused.
+    GrowthState cpu =
+        start_growth(quick(GrowthMethod::collision, RadiusDistribution::constant, 3.0, 4));
+    EXPECT_THROW(batch.add(cpu, control), InputError);
+    // Stopped after 2 collisions in the batch, continued alone.
+    GrowthBatch stopping;
+    GrowthControl two;
+    two.stop_after_collisions = 2;
+    GrowthState first = start_growth(all[4]);
+    stopping.add(first, two);
+    const std::vector<GrowthBatch::Outcome> stopped = stopping.run();
+    ASSERT_FALSE(stopped[0].error);
+    EXPECT_EQ(stopped[0].status, GrowthStatus::stopped);
+    EXPECT_EQ(first.collisions.size(), 2u);
+    EXPECT_EQ(continue_growth(first, GrowthControl{}), GrowthStatus::complete);
+    expect_identical(alone[4], first);
+}
+
+// A step so long that every placement misses (the projectile passes
+// through the target in a step) loops over placements: a stop request is
+// heard between them, on either engine.
+TEST(Growth, AStopIsHeardBetweenPlacementsThatAllMiss) {
+    for (const Engine engine : {Engine::cpu, Engine::batched}) {
+        GrowthParameters p =
+            quick(GrowthMethod::collision, RadiusDistribution::constant, 3.0, 4, 20);
+        p.physics.dt_factor = 40.0;
+        p.physics.engine = engine;
+        GrowthState state = start_growth(p);
+        std::atomic<bool> stop{false};
+        int polls = 0;
+        GrowthControl control;
+        control.stop_requested = &stop;
+        control.poll = [&] { stop = ++polls >= 50; };
+        int misses = 0;
+        control.on_event = [&](std::uint32_t, const std::string& event) {
+            misses += event.find("placement missed") != std::string::npos;
+        };
+        EXPECT_EQ(continue_growth(state, control), GrowthStatus::stopped);
+        EXPECT_GE(misses, 45);
+        EXPECT_TRUE(state.collisions.empty());
+    }
+}
+
 // Stopped after K collisions, saved, read back and continued: bit-identical
 // to the uninterrupted growth. The same for a stop during the relaxation.
 TEST_P(GrowthProfiles, ResumeAfterAStopIsBitIdentical) {

@@ -249,8 +249,8 @@ TEST(BatchCollisions, EventsAreNamedAsOnTheCpuPath) {
     BatchCollisions stopping;
     PhysicsParameters long_window = physics;
     long_window.settle_time_s = 1e-5;
-    stopping.add(placed(7, 5, 30.0, Aim::at_target, long_window));
-    stopping.advance(std::numeric_limits<std::uint64_t>::max(), [] { return true; });
+    stopping.add(placed(7, 5, 30.0, Aim::at_target, long_window), [] { return true; });
+    stopping.advance(std::numeric_limits<std::uint64_t>::max());
     ASSERT_TRUE(stopping.ended(0));
     EXPECT_EQ(stopping.run(0).end, BatchRunEnd::stopped);
     EXPECT_EQ(stopping.run(0).steps, batch_energy_check_every);

@@ -59,6 +59,11 @@ public:
     /// history is then incomplete and the system must not be trusted).
     bool overflowed(std::uint32_t s) const { return overflow_[s] != 0; }
 
+    /// Drops the systems whose `keep` entry is false; the others keep their
+    /// order and their whole state (the history table's partners re-based),
+    /// bit for bit, and are renumbered from 0.
+    void keep_only(const std::vector<bool>& keep);
+
     /// The view the kernels take (host memory).
     BatchView view();
     /// Sizes of the view's arrays: monomers of all systems (offset.back()).

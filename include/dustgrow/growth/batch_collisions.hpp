@@ -66,13 +66,22 @@ public:
 
     /// Adds a collision (its forces evaluated at once, every pair's history
     /// from its current distance, as System::prepare()); returns its index.
-    std::uint32_t add(const BatchCollisionSetup& setup);
+    /// `stop` is asked at each of its energy checks (every 1024 steps) while
+    /// it runs; when it answers true, the collision ends `stopped`.
+    std::uint32_t add(const BatchCollisionSetup& setup, std::function<bool()> stop = {});
     std::uint32_t size() const { return engine_.systems(); }
+    /// Collisions still running.
+    std::uint32_t running() const;
 
     /// Advances every collision still running by at most `max_steps` steps, or
-    /// to its end. `stop` is asked at each energy check of a running
-    /// collision; when it answers true, that collision ends `stopped`.
-    void advance(std::uint64_t max_steps, const std::function<bool()>& stop = {});
+    /// to its end.
+    void advance(std::uint64_t max_steps);
+
+    /// Drops the collisions whose `keep` entry is false (taking their runs
+    /// with them); the others keep their order and their state, bit for bit,
+    /// and are renumbered from 0. Returns the new index of each old one
+    /// (none for a dropped one).
+    std::vector<std::optional<std::uint32_t>> keep_only(const std::vector<bool>& keep);
 
     bool ended(std::uint32_t k) const { return runs_[k].end != BatchRunEnd::running; }
     const BatchCollisionRun& run(std::uint32_t k) const { return runs_[k]; }
@@ -86,7 +95,7 @@ private:
     /// Steps the running systems until each needs the host (host or GPU).
     void run_kernels();
     /// The host's part after the kernels: failures, energy checks, stops, ends.
-    void judge(std::uint32_t k, const std::function<bool()>& stop);
+    void judge(std::uint32_t k);
     void finish(std::uint32_t k);
     double rounding_work(std::uint32_t k) const;
     EnergyBreakdown energy(std::uint32_t k) const;
@@ -99,6 +108,7 @@ private:
     std::vector<PairCoefficients> coefficients_;
     std::vector<FailureWatch> watch_;
     std::vector<BatchCollisionRun> runs_;
+    std::vector<std::function<bool()>> stop_;
 };
 
 /// The CUDA back end's part (src/cuda/batch_engine.cu, built with nvcc):

@@ -16,7 +16,9 @@
 
 #include <atomic>
 #include <cstdint>
+#include <exception>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -190,6 +192,45 @@ enum class GrowthStatus { complete, stopped };
 /// a collision still fails after 3 halvings of dt, naming the collision, the
 /// radii and the speed.
 GrowthStatus continue_growth(GrowthState& state, const GrowthControl& control);
+
+/// Many growths held in flight together on one batched engine (issue 17):
+/// each growth is continue_growth() (the same code: its attempts,
+/// placements, retries and checkpoints), suspended while a placed collision
+/// of it runs in the shared batch of collisions (growth/batch_collisions.hpp),
+/// and resumed when the run has ended. The batch is advanced
+/// `advance_steps` steps at a time, every collision of every growth in it at
+/// once; ended runs leave it. A growth's result does not depend on which
+/// growths share the batch, on their number, on `advance_steps` or on the
+/// back end, bit for bit: each collision's run is the run alone. The final
+/// relaxations run on the CPU loop, one at a time, as continue_growth's do.
+class GrowthBatch {
+public:
+    explicit GrowthBatch(BatchBackend backend = BatchBackend::host,
+                         std::uint64_t advance_steps = 16384);
+    ~GrowthBatch();
+    GrowthBatch(const GrowthBatch&) = delete;
+    GrowthBatch& operator=(const GrowthBatch&) = delete;
+
+    /// Adds a growth; `state` and `control` must outlive run(). Throws
+    /// InputError unless its physics.engine is batched.
+    void add(GrowthState& state, const GrowthControl& control);
+
+    struct Outcome {
+        GrowthStatus status = GrowthStatus::stopped;
+        std::exception_ptr error; ///< what the growth threw (then status is meaningless)
+    };
+    /// Advances every growth added until each is complete, stopped or has
+    /// thrown; their outcomes in the order added. One growth's exception
+    /// does not end the others.
+    std::vector<Outcome> run();
+    /// The most collisions that were in flight at once in the last run().
+    std::uint32_t most_in_flight() const { return most_in_flight_; }
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+    std::uint32_t most_in_flight_ = 0;
+};
 
 /// Whether every monomer is connected to every other through pairs with
 /// d_ij < factor (r_i + r_j) (§6.2.7 uses 1.01).
