@@ -944,11 +944,39 @@ void GrowthBatch::add(GrowthState& state, const GrowthControl& control) {
 
 std::vector<GrowthBatch::Outcome> GrowthBatch::run() {
     SharedBatch& shared = impl_->shared;
+    std::vector<detail::Task<GrowthStatus>>& tasks = impl_->tasks;
     most_in_flight_ = 0;
-    for (detail::Task<GrowthStatus>& task : impl_->tasks) {
-        task.start(); // to its first collision's run (or its end)
-    }
-    while (!shared.pending.empty()) {
+    std::vector<Outcome> outcomes;
+    std::vector<bool> reported;
+    std::size_t started = 0;
+    // Reports every growth that has ended since the last call (on_finished
+    // may add growths: they start at the next round).
+    const auto report = [&] {
+        for (std::size_t k = 0; k < started; ++k) {
+            if (reported[k] || !tasks[k].done()) {
+                continue;
+            }
+            reported[k] = true;
+            try {
+                outcomes[k].status = tasks[k].take();
+            } catch (...) {
+                outcomes[k].error = std::current_exception();
+            }
+            if (on_finished) {
+                on_finished(k, outcomes[k]);
+            }
+        }
+    };
+    while (started < tasks.size() || !shared.pending.empty()) {
+        while (started < tasks.size()) {
+            outcomes.emplace_back();
+            reported.push_back(false);
+            tasks[started++].start(); // to its first collision's run (or its end)
+        }
+        report();
+        if (shared.pending.empty()) {
+            continue;
+        }
         most_in_flight_ = std::max(most_in_flight_, shared.batch.running());
         shared.batch.advance(impl_->advance_steps);
         std::vector<std::coroutine_handle<>> ready;
@@ -973,18 +1001,9 @@ std::vector<GrowthBatch::Outcome> GrowthBatch::run() {
         for (const std::coroutine_handle<> growth : ready) {
             growth.resume(); // to its next run, or its end
         }
+        report();
     }
-    std::vector<Outcome> outcomes;
-    for (detail::Task<GrowthStatus>& task : impl_->tasks) {
-        Outcome outcome;
-        try {
-            outcome.status = task.take();
-        } catch (...) {
-            outcome.error = std::current_exception();
-        }
-        outcomes.push_back(outcome);
-    }
-    impl_->tasks.clear();
+    tasks.clear();
     return outcomes;
 }
 

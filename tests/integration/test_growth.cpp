@@ -322,6 +322,34 @@ TEST(GrowthBatch, EachGrowthInFlightIsTheGrowthAlone) {
             }
         }
     }
+    // Two in flight at a time, each next one added as one ends (a worker's
+    // refill): every growth as alone.
+    {
+        GrowthBatch batch(BatchBackend::host, 4096);
+        std::vector<GrowthState> states;
+        states.reserve(all.size());
+        const GrowthControl control;
+        std::vector<std::size_t> finished;
+        batch.on_finished = [&](std::size_t k, const GrowthBatch::Outcome& outcome) {
+            EXPECT_FALSE(outcome.error);
+            finished.push_back(k);
+            if (states.size() < all.size()) {
+                states.push_back(start_growth(all[states.size()]));
+                batch.add(states.back(), control);
+            }
+        };
+        for (std::size_t k = 0; k < 2; ++k) {
+            states.push_back(start_growth(all[k]));
+            batch.add(states.back(), control);
+        }
+        const std::vector<GrowthBatch::Outcome> outcomes = batch.run();
+        ASSERT_EQ(outcomes.size(), all.size());
+        EXPECT_EQ(finished.size(), all.size());
+        for (std::size_t k = 0; k < all.size(); ++k) {
+            SCOPED_TRACE("refilled growth " + std::to_string(k));
+            expect_identical(alone[k], states[k]);
+        }
+    }
     // One growth that fails numerically (a step far too long, 3 halvings
     // do not save it) among others that finish.
     GrowthParameters doomed = all[0];

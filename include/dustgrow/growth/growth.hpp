@@ -212,13 +212,18 @@ public:
     GrowthBatch& operator=(const GrowthBatch&) = delete;
 
     /// Adds a growth; `state` and `control` must outlive run(). Throws
-    /// InputError unless its physics.engine is batched.
+    /// InputError unless its physics.engine is batched. May be called while
+    /// run() runs (from on_finished): the growth joins the batch at once.
     void add(GrowthState& state, const GrowthControl& control);
 
     struct Outcome {
         GrowthStatus status = GrowthStatus::stopped;
         std::exception_ptr error; ///< what the growth threw (then status is meaningless)
     };
+    /// Called as soon as growth k (counted from 0 in the order added) has
+    /// ended, while the others go on: where a worker reports a task and
+    /// adds the next one.
+    std::function<void(std::size_t k, const Outcome& outcome)> on_finished;
     /// Advances every growth added until each is complete, stopped or has
     /// thrown; their outcomes in the order added. One growth's exception
     /// does not end the others.
