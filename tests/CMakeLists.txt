@@ -114,6 +114,6 @@ set_tests_properties(Slurm.SubmitPreemptRequeueResume PROPERTIES
 # 7 and 64 systems against each system alone, and the benchmark table, through
 # the script itself (label integration).
 add_test(NAME GpuCheck.HostHalfRunsThroughTheScript
-    COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/gpu-check' && timeout -k 10 300 '${PROJECT_SOURCE_DIR}/tools/gpu-check' --build '${PROJECT_BINARY_DIR}' --host-only --quick '${CMAKE_CURRENT_BINARY_DIR}/gpu-check' > '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out' 2>&1; status=$?; cat '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out'; [ $status -eq 0 ] && grep -q 'Parity: every batch the same bits' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out' && grep -q '^| 30 | 4 |' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check/table.md' && [ $(grep -c 'same bits' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check/parity.log') -eq 6 ]")
+    COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/gpu-check' && timeout -k 10 300 '${PROJECT_SOURCE_DIR}/tools/gpu-check' --build '${PROJECT_BINARY_DIR}' --host-only --quick '${CMAKE_CURRENT_BINARY_DIR}/gpu-check' > '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out' 2>&1; status=$?; cat '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out'; [ $status -eq 0 ] && grep -q 'Parity: every batch the same bits' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check.out' && grep -q '^| 30 | 4 |' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check/table.md' && [ $(grep -c 'same bits' '${CMAKE_CURRENT_BINARY_DIR}/gpu-check/parity.log') -eq 8 ]")
 set_tests_properties(GpuCheck.HostHalfRunsThroughTheScript PROPERTIES LABELS integration
     TIMEOUT 400)

@@ -41,22 +41,33 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
             "where the Random123 headers are installed (Debian: librandom123-dev) and carry "
             "the folder along")
     endif()
+    if(NOT EXISTS "${random123}/eigen3/Eigen/Dense")
+        message(FATAL_ERROR "third_party/eigen3 is missing: run tools/gpu-check --prepare "
+            "where Eigen is installed (Debian: libeigen3-dev) and carry the folder along")
+    endif()
     set(src "${DUSTGROW_ROOT}/src")
+    # The engine and the growth layer over it (the collisions' events, the
+    # growths in flight): what the parity checks run.
     add_library(dustgrow_gpu_engine STATIC
         ${src}/core/error.cpp ${src}/core/random.cpp ${src}/core/text.cpp
         ${src}/physics/parameters.cpp ${src}/physics/stiffness.cpp
         ${src}/dem/particles.cpp ${src}/dem/force_loop.cpp ${src}/dem/system.cpp
-        ${src}/dem/batch_engine.cpp)
+        ${src}/dem/batch_engine.cpp
+        ${src}/growth/parameters.cpp ${src}/growth/sampling.cpp ${src}/growth/settling.cpp
+        ${src}/growth/approach.cpp ${src}/growth/rigid_approach.cpp
+        ${src}/growth/failure_watch.cpp ${src}/growth/batch_collisions.cpp
+        ${src}/growth/growth.cpp)
     target_include_directories(dustgrow_gpu_engine PUBLIC "${DUSTGROW_ROOT}/include"
         "${CMAKE_CURRENT_BINARY_DIR}/generated/include")
-    target_include_directories(dustgrow_gpu_engine SYSTEM PRIVATE "${random123}")
+    target_include_directories(dustgrow_gpu_engine SYSTEM PRIVATE "${random123}"
+        "${random123}/eigen3")
     target_compile_options(dustgrow_gpu_engine PUBLIC
         $<$<COMPILE_LANGUAGE:CXX>:-O3 -ffp-contract=off -fno-math-errno -fno-trapping-math>)
     set(engine dustgrow_gpu_engine)
     set(support "${DUSTGROW_ROOT}/tests/support")
 else()
     set(DUSTGROW_ROOT "${PROJECT_SOURCE_DIR}")
-    set(engine dustgrow_dem)
+    set(engine dustgrow_growth)
     set(support "${PROJECT_SOURCE_DIR}/tests/support")
     if(DUSTGROW_HAVE_CUDA)
         # nvcc alone is not enough to link the CUDA back end: without the
@@ -78,8 +89,13 @@ if(DUSTGROW_HAVE_CUDA)
         target_include_directories(dustgrow_cuda_engine PRIVATE "${DUSTGROW_ROOT}/include"
             "${CMAKE_CURRENT_BINARY_DIR}/generated/include")
         target_compile_options(dustgrow_cuda_engine PRIVATE -fmad=false)
+        # The growth layer's collisions on the CUDA back end (in the main
+        # build dustgrow_growth holds these objects already).
+        target_sources(dustgrow_gpu_engine PRIVATE $<TARGET_OBJECTS:dustgrow_cuda_engine>)
+        target_link_libraries(dustgrow_gpu_engine PUBLIC CUDA::cudart)
+        set_source_files_properties("${DUSTGROW_ROOT}/src/growth/batch_collisions.cpp"
+            PROPERTIES COMPILE_DEFINITIONS DUSTGROW_BATCH_CUDA=1)
     endif()
-    target_sources(dustgrow_gpu_check PRIVATE $<TARGET_OBJECTS:dustgrow_cuda_engine>)
     target_link_libraries(dustgrow_gpu_check PRIVATE CUDA::cudart)
     target_compile_definitions(dustgrow_gpu_check PRIVATE DUSTGROW_GPU_CHECK_CUDA=1)
 endif()

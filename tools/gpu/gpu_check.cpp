@@ -7,9 +7,13 @@
 // Parity: batches of 1, 7 and 64 systems of mixed sizes, radii and profiles
 // stepped by the host back end and by the CUDA back end must agree bit for
 // bit (positions, velocities, spins, forces, torques, history), after 1 step
-// (the pair forces) and after 200. With --host-only (no GPU) the same
-// batches are compared with each system stepped alone on the host. Any
-// difference: the first one is printed and the exit status is 1.
+// (the pair forces) and after 200; so must 64 whole placed collisions with
+// their events (BatchCollisions: hits, misses, failures, the early end, the
+// cut-off), and short growths held in flight together (GrowthBatch: settle
+// 2e-5 s, relax 1e-5 s, 3 K, constant and lognormal, to N = 20). With
+// --host-only (no GPU) the same batches are compared with each system,
+// collision or growth run alone on the host. Any difference: the first one is
+// printed and the exit status is 1.
 //
 // Benchmark: system-steps per second of the batched engine for B = 1, 32,
 // 256, 1024 systems of N = 30, 100, 300 monomers (paper profile, compact
@@ -22,6 +26,8 @@
 #include "dustgrow/config.hpp"
 #include "dustgrow/dem/batch_engine.hpp"
 #include "dustgrow/dem/system.hpp"
+#include "dustgrow/growth/batch_collisions.hpp"
+#include "dustgrow/growth/growth.hpp"
 #include "dustgrow/physics/parameters.hpp"
 #include "dustgrow/physics/stiffness.hpp"
 
@@ -34,11 +40,13 @@
 #endif
 
 #include "clusters.hpp"
+#include "placed_collisions.hpp"
 
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -121,6 +129,79 @@ std::string first_difference(const BatchEngine& a, const BatchEngine& b, std::ui
     return {};
 }
 
+bool same(const AlignedVector& a, const AlignedVector& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+bool same(double a, double b) {
+    return std::memcmp(&a, &b, sizeof(double)) == 0;
+}
+
+/// The first difference of two particle states' bits ("" if none).
+std::string particles_difference(const ParticleState& a, const ParticleState& b) {
+    const char* names[] = {"x",  "y",  "z",  "vx", "vy", "vz", "wx", "wy",
+                           "wz", "fx", "fy", "fz", "tx", "ty", "tz"};
+    const AlignedVector ParticleState::*members[] = {
+        &ParticleState::x,  &ParticleState::y,  &ParticleState::z,  &ParticleState::vx,
+        &ParticleState::vy, &ParticleState::vz, &ParticleState::wx, &ParticleState::wy,
+        &ParticleState::wz, &ParticleState::fx, &ParticleState::fy, &ParticleState::fz,
+        &ParticleState::tx, &ParticleState::ty, &ParticleState::tz};
+    for (std::size_t k = 0; k < 15; ++k) {
+        if (!same(a.*members[k], b.*members[k])) {
+            return std::string(names[k]) + " differs";
+        }
+    }
+    return {};
+}
+
+std::string run_difference(const BatchCollisionRun& a, const BatchCollisionRun& b) {
+    if (a.end != b.end || a.failure != b.failure) {
+        return "the end differs (" + a.failure + " | " + b.failure + ")";
+    }
+    if (a.steps != b.steps || a.first_contact_step != b.first_contact_step) {
+        return "steps " + std::to_string(a.steps) + " vs " + std::to_string(b.steps) +
+               ", first contact " + std::to_string(a.first_contact_step) + " vs " +
+               std::to_string(b.first_contact_step);
+    }
+    if (!same(a.contact_travel_cm, b.contact_travel_cm) ||
+        !same(a.energy_change_erg, b.energy_change_erg) ||
+        !same(a.energy_rise_erg, b.energy_rise_erg)) {
+        return "the travel or the energy record differs";
+    }
+    if (std::string d = particles_difference(a.particles, b.particles); !d.empty()) {
+        return "end state: " + d;
+    }
+    if (a.contacts.size() != b.contacts.size()) {
+        return "contact count differs";
+    }
+    for (std::size_t k = 0; k < a.contacts.size(); ++k) {
+        if (a.contacts[k].a != b.contacts[k].a || a.contacts[k].b != b.contacts[k].b ||
+            !same(a.contacts[k].distance_cm, b.contacts[k].distance_cm)) {
+            return "contact " + std::to_string(k) + " differs";
+        }
+    }
+    return {};
+}
+
+std::string growth_difference(const GrowthState& a, const GrowthState& b) {
+    if (a.phase != b.phase || a.collisions.size() != b.collisions.size()) {
+        return "phase or collision count differs";
+    }
+    for (std::size_t k = 0; k < a.collisions.size(); ++k) {
+        const CollisionRecord& x = a.collisions[k];
+        const CollisionRecord& y = b.collisions[k];
+        if (x.steps != y.steps || x.attempts != y.attempts || x.misses != y.misses ||
+            x.dt_retries != y.dt_retries || !same(x.contact_travel_cm, y.contact_travel_cm) ||
+            !same(x.energy_change_erg, y.energy_change_erg)) {
+            return "collision " + std::to_string(k + 1) + " differs";
+        }
+    }
+    if (a.relax_steps_done != b.relax_steps_done) {
+        return "relaxation steps differ";
+    }
+    return particles_difference(a.particles, b.particles);
+}
+
 double seconds(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -195,6 +276,110 @@ int main(int argc, char** argv) {
                              static_cast<unsigned long long>(steps), where, difference.c_str());
                 ++failures;
             }
+        }
+    }
+    // Whole collisions with their events.
+    {
+        const std::vector<BatchCollisionSetup> all = testing::scenes(quick ? 16 : 64);
+        BatchCollisions host;
+        for (const BatchCollisionSetup& setup : all) {
+            host.add(setup);
+        }
+        host.advance(std::numeric_limits<std::uint64_t>::max());
+        std::string difference;
+        std::uint32_t where = 0;
+        try {
+            if (host_only) {
+                for (std::uint32_t k = 0; k < all.size() && difference.empty(); ++k) {
+                    BatchCollisions alone;
+                    alone.add(all[k]);
+                    alone.advance(std::numeric_limits<std::uint64_t>::max());
+                    difference = run_difference(host.run(k), alone.run(0));
+                    where = k;
+                }
+            } else {
+                BatchCollisions device(BatchBackend::cuda);
+                for (const BatchCollisionSetup& setup : all) {
+                    device.add(setup);
+                }
+                device.advance(std::numeric_limits<std::uint64_t>::max());
+                for (std::uint32_t k = 0; k < all.size() && difference.empty(); ++k) {
+                    difference = run_difference(host.run(k), device.run(k));
+                    where = k;
+                }
+            }
+        } catch (const std::exception& e) {
+            difference = std::string("error: ") + e.what();
+        }
+        log << all.size() << " whole collisions: "
+            << (difference.empty() ? "same bits"
+                                   : "collision " + std::to_string(where) + ": " + difference)
+            << "\n";
+        if (!difference.empty()) {
+            std::fprintf(stderr, "PARITY FAILED: whole collision %u: %s\n", where,
+                         difference.c_str());
+            ++failures;
+        }
+    }
+    // Short growths in flight together.
+    {
+        std::vector<GrowthParameters> growths;
+        for (const RadiusDistribution d :
+             {RadiusDistribution::constant, RadiusDistribution::lognormal}) {
+            GrowthParameters p;
+            p.distribution = d;
+            p.temperature_K = 3.0;
+            p.n_monomers = quick ? 6 : 20;
+            p.seed = 11;
+            p.physics.settle_time_s = 2e-5;
+            p.physics.relax_time_s = 1e-5;
+            p.physics.engine = Engine::batched;
+            growths.push_back(p);
+        }
+        const auto in_batch = [&](BatchBackend backend) {
+            std::vector<GrowthState> states;
+            for (const GrowthParameters& p : growths) {
+                states.push_back(start_growth(p));
+            }
+            GrowthBatch batch(backend);
+            const GrowthControl control;
+            for (GrowthState& state : states) {
+                batch.add(state, control);
+            }
+            for (const GrowthBatch::Outcome& outcome : batch.run()) {
+                if (outcome.error) {
+                    std::rethrow_exception(outcome.error);
+                }
+            }
+            return states;
+        };
+        std::string difference;
+        std::uint32_t where = 0;
+        try {
+            const std::vector<GrowthState> host = in_batch(BatchBackend::host);
+            std::vector<GrowthState> other;
+            if (host_only) {
+                for (const GrowthParameters& p : growths) {
+                    other.push_back(start_growth(p));
+                    continue_growth(other.back(), GrowthControl{});
+                }
+            } else {
+                other = in_batch(BatchBackend::cuda);
+            }
+            for (std::uint32_t k = 0; k < host.size() && difference.empty(); ++k) {
+                difference = growth_difference(host[k], other[k]);
+                where = k;
+            }
+        } catch (const std::exception& e) {
+            difference = std::string("error: ") + e.what();
+        }
+        log << growths.size() << " growths in flight to N = " << growths[0].n_monomers << ": "
+            << (difference.empty() ? "same bits"
+                                   : "growth " + std::to_string(where) + ": " + difference)
+            << "\n";
+        if (!difference.empty()) {
+            std::fprintf(stderr, "PARITY FAILED: growth %u: %s\n", where, difference.c_str());
+            ++failures;
         }
     }
     log.close();
