@@ -550,7 +550,7 @@ detail::Task<bool> collide_once(GrowthState& state, const GrowthControl& control
                 if (record.misses == max_misses) {
                     throw NumericalError(
                         "collision " + std::to_string(index) + ": " + std::to_string(max_misses) +
-                        " placements in a row missed (dt " + format_exact(run.dt_s) +
+                        " placements missed (dt " + format_exact(run.dt_s) +
                         " s; the projectile may pass through the target in a step: is dt_factor " +
                         format_exact(physics.dt_factor) + " too large?)");
                 }
