@@ -13,6 +13,7 @@
 #include "dustgrow/core/json.hpp"
 #include "dustgrow/core/text.hpp"
 #include "dustgrow/core/time.hpp"
+#include "dustgrow/growth/batch_backend.hpp"
 
 #include <atomic>
 #include <cerrno>
@@ -52,6 +53,8 @@ struct CampaignOptions {
     double checkpoint_s = 10.0;
     std::string stop_after;
     double archive_interval_s = 5.0;
+    std::uint32_t in_flight = 0; ///< 0: the default (1, or 256 with --gpu)
+    bool gpu = false;
     bool csv = false;
     bool json = false;
     double watch_s = 0.0;
@@ -518,6 +521,32 @@ int run_run(const CampaignOptions& o) {
         if (!o.stop_after.empty()) {
             options.stop_after_s = parse_duration(o.stop_after);
         }
+        options.in_flight = o.in_flight != 0 ? o.in_flight : (o.gpu ? 256u : 1u);
+        if (options.in_flight > 100000) {
+            throw InputError("--in-flight", std::to_string(options.in_flight), "[1, 100000]");
+        }
+        if (o.gpu || options.in_flight > 1) {
+            const std::string flag = o.gpu ? "--gpu" : "--in-flight";
+            if (manifest.physics.engine != Engine::batched) {
+                return fail(exit_bad_input,
+                            flag + " runs the batched engine: the manifest's [physics] engine is "
+                                   "\"cpu\"; set engine = \"batched\" (part of every task's "
+                                   "identity: a campaign of the other engine is other tasks)");
+            }
+            if (comm->size() > 1) {
+                return fail(exit_bad_input,
+                            flag + " holds many tasks in one process: run it without mpirun "
+                                   "(under MPI each rank runs one task at a time for now)");
+            }
+        }
+        if (o.gpu) {
+            options.batch_backend = BatchBackend::cuda;
+            if (std::string why; !batch_backend_available(BatchBackend::cuda, why)) {
+                return fail(exit_bad_input, "--gpu: " + why +
+                                                "; --in-flight K runs the same tasks on the CPU "
+                                                "with the same results");
+            }
+        }
     } catch (const ManifestError& e) {
         return fail(exit_bad_input, e.what());
     } catch (const InputError& e) {
@@ -738,6 +767,14 @@ CommandAction add_campaign_command(CLI::App& app) {
                     "least time between rewrites of the archive (finished tasks are durable in "
                     "the ledger at once)")
         ->capture_default_str();
+    run->add_option("--in-flight", o.in_flight,
+                    "hold this many tasks at once in this process, their collisions integrated "
+                    "together on the batched engine (needs [physics] engine = \"batched\"; "
+                    "without mpirun; the results are those of one task at a time, bit for bit); "
+                    "default 1, or 256 with --gpu");
+    run->add_flag("--gpu", o.gpu,
+                  "run the batched engine on this machine's GPU (CUDA): the same results as on "
+                  "the CPU, bit for bit; exit 2 without a usable GPU, never a CPU fallback");
 
     CLI::App* submit = cmd->add_subcommand(
         "submit", "Render slurm/campaign.sbatch.in for this campaign and submit it with sbatch "

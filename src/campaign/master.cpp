@@ -13,6 +13,7 @@
 #include "dustgrow/core/json.hpp"
 #include "dustgrow/core/text.hpp"
 #include "dustgrow/core/time.hpp"
+#include "dustgrow/growth/growth.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -21,6 +22,7 @@
 #include <deque>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <thread>
 #include <unistd.h>
 
@@ -94,6 +96,9 @@ private:
     void write_live(const char* state);
     void show_progress(bool final_line);
     void run_inline();
+    /// run_inline() with options_.in_flight tasks at once, their growths on
+    /// one batched engine (GrowthBatch); the slots show as workers 0..K-1.
+    void run_inline_batched();
     void run_distributed();
 
     const Manifest& manifest_;
@@ -462,7 +467,83 @@ void Master::maintain(bool force) {
     show_progress(false);
 }
 
+void Master::run_inline_batched() {
+    struct Slot {
+        const Task* task = nullptr;
+        int key = 0; ///< its WorkerView
+        std::unique_ptr<TaskExecution> execution;
+    };
+    GrowthBatch batch(options_.batch_backend);
+    std::vector<std::unique_ptr<Slot>> slots; // by the batch's growth index
+    std::vector<int> free_keys;
+    for (int key = static_cast<int>(options_.in_flight) - 1; key >= 0; --key) {
+        free_keys.push_back(key);
+        workers_[key].rank = key;
+    }
+    const auto start_next = [&] {
+        if (stop_.check() || free_keys.empty()) {
+            return;
+        }
+        const std::optional<const Task*> next = next_task();
+        if (!next) {
+            return;
+        }
+        const Task& task = **next;
+        auto slot = std::make_unique<Slot>();
+        slot->task = &task;
+        slot->key = free_keys.back();
+        free_keys.pop_back();
+        started(task, slot->key);
+        const std::uint64_t id = task.id;
+        WorkerView& view = workers_[slot->key];
+        TaskRunControl control =
+            task_control(options_, manifest_.records_trajectory(task.coordinates.replica), stop_,
+                         [this] { maintain(false); });
+        control.checkpoint = [this, id](const std::string& image, std::uint32_t collisions) {
+            checkpoint(id, image, collisions);
+            maintain(false);
+        };
+        control.progress = [this, &view](std::uint32_t done, std::uint32_t total,
+                                         const char* phase) {
+            view.collisions_done = done;
+            view.collisions_total = total;
+            view.phase = phase;
+            view.heartbeat_unix = unix_now();
+            maintain(false);
+        };
+        slot->execution = std::make_unique<TaskExecution>(task, read_file(checkpoint_path(id)),
+                                                          resumes_of(id), std::move(control));
+        batch.add(slot->execution->state(), slot->execution->growth_control());
+        slots.push_back(std::move(slot));
+    };
+    batch.on_finished = [&](std::size_t k, const GrowthBatch::Outcome& outcome) {
+        Slot& slot = *slots[k];
+        TaskRun run = slot.execution->finish(outcome.status, outcome.error);
+        const std::uint64_t id = slot.task->id;
+        if (!run.checkpoint_note.empty()) {
+            log_line("task %s: %s", task_id_text(id).c_str(), run.checkpoint_note.c_str());
+        }
+        if (run.outcome == TaskOutcome::finished) {
+            finished(std::move(run.result), slot.key);
+        } else {
+            stopped(id, run.checkpoint_image);
+        }
+        slot.execution.reset(); // the growth's state is no longer needed
+        free_keys.push_back(slot.key);
+        maintain(false);
+        start_next();
+    };
+    for (std::uint32_t k = 0; k < options_.in_flight; ++k) {
+        start_next();
+    }
+    batch.run();
+}
+
 void Master::run_inline() {
+    if (options_.in_flight > 1) {
+        run_inline_batched();
+        return;
+    }
     WorkerView& self = workers_[0];
     self.rank = 0;
     while (!stop_.check()) {

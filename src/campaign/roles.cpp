@@ -50,6 +50,7 @@ TaskRunControl task_control(const CampaignRunOptions& options, bool trajectory, 
     control.record_trajectory = trajectory;
     control.checkpoint_interval_s = options.checkpoint_interval_s;
     control.stop_requested = stop.flag();
+    control.batch_backend = options.batch_backend;
     control.poll = [&stop, also = std::move(also), last = Clock::now()]() mutable {
         if (seconds_since(last) < 0.05) {
             return;

@@ -8,6 +8,7 @@
 #include "dustgrow/campaign/ledger.hpp"
 #include "dustgrow/campaign/runner.hpp"
 #include "dustgrow/core/random.hpp"
+#include "dustgrow/growth/batch_backend.hpp"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -331,7 +332,8 @@ void kill_and_resume(Victim victim, const std::string& dir, const std::string& m
 
 // A campaign on the batched engine (issue 17; engine = "batched", its host
 // back end): it completes, a worker killed with SIGKILL mid-run loses
-// nothing, and the resumed archive equals an uninterrupted run bit for bit.
+// nothing, and the resumed archive equals an uninterrupted run bit for bit;
+// so do runs holding 3 tasks in flight in one process, stopped and resumed.
 // Its tasks are other tasks than the CPU engine's (the engine is part of the
 // identity) with the same seeds.
 TEST_F(Campaign, BatchedEngineCampaignResumesAfterKillAndRepeatsItself) {
@@ -362,6 +364,36 @@ TEST_F(Campaign, BatchedEngineCampaignResumesAfterKillAndRepeatsItself) {
         << testing::read_file(log);
     EXPECT_EQ(Ledger::read(CampaignPaths::of(archive).ledger).finished_records, small_tasks);
     expect_same_results(read_campaign_archive(archive), reference, "batched, worker killed");
+
+    // Three tasks in flight in one process (their collisions on one batched
+    // engine): the same archive; stopped by SIGTERM once a task has started
+    // and resumed with two in flight: the same again.
+    const std::string flight = *dir_ + "/batched-in-flight.h5";
+    ASSERT_EQ(shell(run_line(0, manifest, flight, "--in-flight 3") + " >/dev/null 2>>" + log), 0)
+        << testing::read_file(log);
+    expect_same_results(read_campaign_archive(flight), reference, "batched, 3 in flight");
+    const std::string stopped = *dir_ + "/batched-in-flight-stopped.h5";
+    const pid_t pid = spawn_shell(run_line(0, manifest, stopped, "--in-flight 3"), log);
+    ASSERT_TRUE(wait_for_a_started_task(stopped, 1, 0)) << testing::read_file(log);
+    ::kill(pid, SIGTERM);
+    const int status = wait_status(pid);
+    EXPECT_TRUE(status == 3 || status == 0) << status << testing::read_file(log);
+    ASSERT_EQ(shell(run_line(0, manifest, stopped, "--in-flight 2") + " >>" + log + " 2>&1"), 0)
+        << testing::read_file(log);
+    expect_same_results(read_campaign_archive(stopped), reference, "batched, 3 then 2 in flight");
+    // --in-flight needs the batched engine; --gpu a GPU (exit 2, named).
+    const auto cpu = testing::run_dustgrow("campaign run " + *manifest_ + " --archive " + *dir_ +
+                                           "/never.h5 --in-flight 3");
+    EXPECT_EQ(cpu.status, 2) << cpu.err;
+    EXPECT_NE(cpu.err.find("engine = \"batched\""), std::string::npos) << cpu.err;
+    std::string why;
+    if (!batch_backend_available(BatchBackend::cuda, why)) {
+        const auto gpu = testing::run_dustgrow("campaign run " + manifest + " --archive " + *dir_ +
+                                               "/never.h5 --gpu");
+        EXPECT_EQ(gpu.status, 2) << gpu.err;
+        EXPECT_NE(gpu.err.find("--gpu: " + why), std::string::npos) << gpu.err;
+    }
+    EXPECT_FALSE(std::ifstream(*dir_ + "/never.h5").good());
 }
 
 TEST_F(Campaign, KillMasterAtRandomInstantsLosesNothing) {

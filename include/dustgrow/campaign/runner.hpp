@@ -8,6 +8,7 @@
 #include "dustgrow/campaign/comm.hpp"
 #include "dustgrow/campaign/manifest.hpp"
 #include "dustgrow/campaign/reducer.hpp"
+#include "dustgrow/growth/batch_backend.hpp"
 
 #include <atomic>
 #include <optional>
@@ -74,6 +75,11 @@ struct CampaignRunOptions {
     double grace_s = 25.0;              ///< time the master waits for workers on a stop
     const std::atomic<bool>* stop_signal = nullptr;
     bool terminal = false; ///< a progress line instead of log lines
+    /// Tasks a process holds in flight at once (campaign run --in-flight; 1:
+    /// one after another). Above 1 their growths share one batched engine
+    /// (GrowthBatch; the manifest's engine must be batched) on `batch_backend`.
+    std::uint32_t in_flight = 1;
+    BatchBackend batch_backend = BatchBackend::host;
 };
 
 enum class CampaignOutcome {

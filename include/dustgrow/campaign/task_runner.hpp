@@ -5,14 +5,19 @@
 /// when there is one), measure it, and report checkpoints on the way.
 
 #include "dustgrow/campaign/task.hpp"
+#include "dustgrow/growth/batch_backend.hpp"
 
 #include <atomic>
+#include <exception>
 #include <functional>
+#include <memory>
 #include <string>
 
 namespace dustgrow {
 struct GrowthState;
-}
+struct GrowthControl;
+enum class GrowthStatus;
+} // namespace dustgrow
 
 namespace dustgrow::campaign {
 
@@ -24,6 +29,8 @@ struct TaskRunControl {
     /// every collision.
     double checkpoint_interval_s = 10.0;
     const std::atomic<bool>* stop_requested = nullptr;
+    /// Where a batched-engine growth's kernels run (the same bits either way).
+    BatchBackend batch_backend = BatchBackend::host;
     /// Called often (every 1024 steps); may set the stop flag.
     std::function<void()> poll;
     /// A checkpoint as an aggregate-file image, with the collisions done.
@@ -41,6 +48,29 @@ struct TaskRun {
     TaskResult result;            ///< when finished (possibly failed)
     std::string checkpoint_image; ///< when stopped: where to continue
     std::string checkpoint_note;  ///< why a given checkpoint was not used (empty: used or none)
+};
+
+/// run_task() in two halves, for an engine that holds many tasks' growths in
+/// flight at once (GrowthBatch): the growth's state and control (from the
+/// checkpoint when it is this task's), then the run from how the growth
+/// ended (the metrics measured here).
+class TaskExecution {
+public:
+    TaskExecution(const Task& task, const std::string& checkpoint_image, std::uint32_t resumes,
+                  TaskRunControl control);
+    ~TaskExecution();
+    TaskExecution(const TaskExecution&) = delete;
+    TaskExecution& operator=(const TaskExecution&) = delete;
+
+    GrowthState& state();
+    const GrowthControl& growth_control() const;
+    /// The growth ended with `status`, or threw `error` (a dustgrow Error
+    /// fails the task; anything else is rethrown).
+    TaskRun finish(GrowthStatus status, std::exception_ptr error);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
 };
 
 /// Runs the task to completion, or until the stop flag is set. A
