@@ -771,7 +771,8 @@ CommandAction add_campaign_command(CLI::App& app) {
                     "hold this many tasks at once in this process, their collisions integrated "
                     "together on the batched engine (needs [physics] engine = \"batched\"; "
                     "without mpirun; the results are those of one task at a time, bit for bit); "
-                    "default 1, or 256 with --gpu");
+                    "default 1, or 256 with --gpu")
+        ->check(CLI::Range(1u, 100000u));
     run->add_flag("--gpu", o.gpu,
                   "run the batched engine on this machine's GPU (CUDA): the same results as on "
                   "the CPU, bit for bit; exit 2 without a usable GPU, never a CPU fallback");
