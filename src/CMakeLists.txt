@@ -128,7 +128,10 @@ if(DUSTGROW_HAVE_CUDA)
     find_package(CUDAToolkit QUIET)
     if(CUDAToolkit_FOUND)
         target_sources(dustgrow_growth PRIVATE $<TARGET_OBJECTS:dustgrow_cuda_engine>)
-        target_link_libraries(dustgrow_growth PRIVATE CUDA::cudart)
+        # Statically: the binary then needs no CUDA runtime library where it
+        # runs (only the driver, loaded when a GPU is asked for), so a build
+        # made where nvcc exists still runs on CPU-only nodes.
+        target_link_libraries(dustgrow_growth PRIVATE CUDA::cudart_static)
         set_source_files_properties(growth/batch_collisions.cpp PROPERTIES
             COMPILE_DEFINITIONS DUSTGROW_BATCH_CUDA=1)
     else()
