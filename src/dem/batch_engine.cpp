@@ -66,7 +66,8 @@ std::uint32_t BatchEngine::add(const ParticleState& p, PairCoefficients coeffici
     return s;
 }
 
-void BatchEngine::keep_only(const std::vector<bool>& keep) {
+void BatchEngine::keep_only(const std::vector<bool>& keep,
+                            std::initializer_list<AlignedVector*> also) {
     if (keep.size() != systems()) {
         throw InputError("systems to keep", std::to_string(keep.size()),
                          std::to_string(systems()) + " (one entry per system)");
@@ -116,6 +117,9 @@ void BatchEngine::keep_only(const std::vector<bool>& keep) {
     for (AlignedVector* v : {&x_,  &y_,      &z_,    &vx_,      &vy_,          &vz_,          &wx_,
                              &wy_, &wz_,     &fx_,   &fy_,      &fz_,          &tx_,          &ty_,
                              &tz_, &radius_, &mass_, &inertia_, &kick_linear_, &kick_angular_}) {
+        compact(*v, 1);
+    }
+    for (AlignedVector* v : also) {
         compact(*v, 1);
     }
     const auto per_system = [&](auto& v) {

@@ -81,9 +81,6 @@ std::uint32_t BatchCollisions::add(const BatchCollisionSetup& setup, std::functi
                              &kinetic_, &rounding_work_}) {
         v->resize(n, 0.0);
     }
-    PairCoefficients coefficients = setup.coefficients;
-    coefficients.time_step_s = setup.dt_s;
-    coefficients_.push_back(coefficients);
     runs_.emplace_back();
     stop_.push_back(std::move(stop));
     watch_.emplace_back(r_min, setup.physics, energy(k).lower_bound());
@@ -104,29 +101,12 @@ BatchCollisions::keep_only(const std::vector<bool>& keep) {
         throw InputError("collisions to keep", std::to_string(keep.size()),
                          std::to_string(size()) + " (one entry per collision)");
     }
-    // The per-monomer arrays first, from the old layout.
-    const std::size_t n = engine_.monomers();
-    std::vector<bool> monomer_kept(n, false);
-    for (std::uint32_t k = 0; k < size(); ++k) {
-        for (std::uint32_t i = engine_.first_monomer(k); i < engine_.first_monomer(k + 1); ++i) {
-            monomer_kept[i] = keep[k];
-        }
-    }
-    for (AlignedVector* v : {&drift_error_x_, &drift_error_y_, &drift_error_z_, &work_old_,
-                             &kinetic_, &rounding_work_}) {
-        std::size_t to = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-            if (monomer_kept[i]) {
-                (*v)[to++] = (*v)[i];
-            }
-        }
-        v->resize(to);
-    }
     std::vector<std::uint32_t> old_begin;
     for (std::uint32_t k = 0; k < size(); ++k) {
         old_begin.push_back(engine_.first_monomer(k));
     }
-    engine_.keep_only(keep);
+    engine_.keep_only(keep, {&drift_error_x_, &drift_error_y_, &drift_error_z_, &work_old_,
+                             &kinetic_, &rounding_work_});
     std::vector<std::optional<std::uint32_t>> map(keep.size());
     std::uint32_t to = 0;
     for (std::uint32_t k = 0; k < keep.size(); ++k) {
@@ -137,14 +117,12 @@ BatchCollisions::keep_only(const std::vector<bool>& keep) {
         BatchCollisionState st = state_[k];
         st.projectile = st.projectile - old_begin[k] + engine_.first_monomer(to);
         state_[to] = st;
-        coefficients_[to] = coefficients_[k];
         watch_[to] = watch_[k];
         runs_[to] = std::move(runs_[k]);
         stop_[to] = std::move(stop_[k]);
         ++to;
     }
     state_.resize(to);
-    coefficients_.resize(to);
     watch_.erase(watch_.begin() + to, watch_.end());
     runs_.resize(to);
     stop_.resize(to);
@@ -203,7 +181,7 @@ double BatchCollisions::rounding_work(std::uint32_t k) const {
 }
 
 EnergyBreakdown BatchCollisions::energy(std::uint32_t k) const {
-    return energy_breakdown(engine_.particles(k), coefficients_[k], engine_.contacts(k));
+    return energy_breakdown(engine_.particles(k), engine_.coefficients(k), engine_.contacts(k));
 }
 
 void BatchCollisions::advance(std::uint64_t max_steps) {

@@ -124,23 +124,13 @@ double largest_distance_from_origin(const ParticleState& p) {
     return largest;
 }
 
-/// How the integration of one placed collision ended.
-enum class RunEnd { settled, missed, failed, stopped };
-
-struct CollisionRun {
-    RunEnd end = RunEnd::settled;
-    std::string failure;
+/// How one placed collision's run ended, on either engine (the batched one
+/// gives the same record), with what only the host's side of it knows.
+using RunEnd = BatchRunEnd;
+struct CollisionRun : BatchCollisionRun {
     double dt_s = 0.0;
-    std::uint64_t steps = 0; ///< steps taken, whatever the end
-    std::uint64_t first_contact_step = 0;
-    std::uint64_t rigid_steps = 0;  ///< the rigid approach's far-field steps
-    double rigid_time_s = 0.0;      ///< and the simulated time they covered
-    double contact_travel_cm = 0.0; ///< the projectile's, first contact to the end (COM frame)
-    double energy_change_erg = 0.0;
-    double energy_rise_erg = 0.0;
-    double energy_window_rise_erg = 0.0;
-    ParticleState particles;
-    ContactList contacts;
+    std::uint64_t rigid_steps = 0; ///< the rigid approach's far-field steps
+    double rigid_time_s = 0.0;     ///< and the simulated time they covered
 };
 
 /// One placed collision's integration as a resumable state machine: the
@@ -333,30 +323,8 @@ bool CollisionIntegration::advance_batched(std::uint64_t max_steps) {
     if (!batch_->ended(batch_index_)) {
         return false;
     }
-    BatchCollisionRun& batched = batch_->run(batch_index_);
-    switch (batched.end) {
-    case BatchRunEnd::settled:
-        run_.end = RunEnd::settled;
-        break;
-    case BatchRunEnd::missed:
-        run_.end = RunEnd::missed;
-        break;
-    case BatchRunEnd::stopped:
-        run_.end = RunEnd::stopped;
-        break;
-    default:
-        run_.end = RunEnd::failed;
-        break;
-    }
-    run_.failure = std::move(batched.failure);
-    run_.steps = batched.steps;
-    run_.first_contact_step = batched.first_contact_step;
-    run_.contact_travel_cm = batched.contact_travel_cm;
-    run_.energy_change_erg = batched.energy_change_erg;
-    run_.energy_rise_erg = batched.energy_rise_erg;
-    run_.energy_window_rise_erg = batched.energy_window_rise_erg;
-    run_.particles = std::move(batched.particles);
-    run_.contacts = std::move(batched.contacts);
+    // The batched run's record is this run's, but for what the host set up.
+    static_cast<BatchCollisionRun&>(run_) = std::move(batch_->run(batch_index_));
     ended_ = true;
     return true;
 }
@@ -375,6 +343,7 @@ void CollisionIntegration::finish() {
         run_.failure = "end: a position, velocity or spin is not finite";
         return;
     }
+    run_.end = RunEnd::settled;
     run_.energy_change_erg = watch_->energy_change();
     run_.energy_rise_erg = watch_->energy().largest_rise_erg;
     run_.energy_window_rise_erg = watch_->energy().largest_window_rise_erg;

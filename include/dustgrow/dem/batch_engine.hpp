@@ -22,6 +22,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 namespace dustgrow {
@@ -61,8 +62,11 @@ public:
 
     /// Drops the systems whose `keep` entry is false; the others keep their
     /// order and their whole state (the history table's partners re-based),
-    /// bit for bit, and are renumbered from 0.
-    void keep_only(const std::vector<bool>& keep);
+    /// bit for bit, and are renumbered from 0. `also`: a caller's
+    /// arrays laid out as the engine's monomers, compacted alike.
+    void keep_only(const std::vector<bool>& keep, std::initializer_list<AlignedVector*> also = {});
+    /// System s's coefficients (time_step_s: its Δt).
+    const PairCoefficients& coefficients(std::uint32_t s) const { return coefficients_[s]; }
 
     /// The view the kernels take (host memory).
     BatchView view();

@@ -43,7 +43,8 @@ struct BatchCollisionSetup {
 
 enum class BatchRunEnd { running, settled, missed, failed, stopped };
 
-/// How a collision's run ended.
+/// How a collision's run ended (the CPU path's CollisionIntegration keeps
+/// the same record).
 struct BatchCollisionRun {
     BatchRunEnd end = BatchRunEnd::running;
     std::string failure; ///< "step N: …" or "end: …", as the CPU path words it
@@ -54,8 +55,8 @@ struct BatchCollisionRun {
     double energy_rise_erg = 0.0;
     double energy_window_rise_erg = 0.0;
     /// The end state, for a settled run: the particles with the forces of
-    /// the last evaluation, and the pairs in contact (distances; the loading
-    /// flag and |F_el| are not kept by the engine).
+    /// the last evaluation, and the pairs in contact (distances; the batched
+    /// engine keeps neither the loading flag nor |F_el|).
     ParticleState particles;
     ContactList contacts;
 };
@@ -105,7 +106,6 @@ private:
     std::vector<BatchCollisionState> state_;
     AlignedVector drift_error_x_, drift_error_y_, drift_error_z_, work_old_, kinetic_,
         rounding_work_;
-    std::vector<PairCoefficients> coefficients_;
     std::vector<FailureWatch> watch_;
     std::vector<BatchCollisionRun> runs_;
     std::vector<std::function<bool()>> stop_;
