@@ -95,6 +95,7 @@ add_library(dustgrow_campaign STATIC
     campaign/ledger.cpp
     campaign/task_runner.cpp
     campaign/comm.cpp
+    campaign/worker_plan.cpp
     campaign/roles.cpp
     campaign/lease.cpp
     campaign/live_status.cpp

@@ -44,7 +44,7 @@ target_link_libraries(unit_reducer PRIVATE dustgrow_campaign_model)
 
 dustgrow_add_test(unit_campaign_cli unit unit/test_campaign_cli.cpp)
 target_compile_definitions(unit_campaign_cli PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
-dustgrow_add_test(unit_ledger unit unit/test_ledger.cpp)
+dustgrow_add_test(unit_ledger unit unit/test_ledger.cpp unit/test_worker_plan.cpp)
 target_link_libraries(unit_ledger PRIVATE dustgrow_campaign)
 target_compile_definitions(unit_ledger PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 

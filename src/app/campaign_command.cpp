@@ -53,7 +53,7 @@ struct CampaignOptions {
     double checkpoint_s = 10.0;
     std::string stop_after;
     double archive_interval_s = 5.0;
-    std::uint32_t in_flight = 0; ///< 0: the default (1, or 256 with --gpu)
+    std::uint32_t in_flight = 0; ///< 0: the default (1; with --gpu chosen from the device)
     bool gpu = false;
     bool csv = false;
     bool json = false;
@@ -387,17 +387,33 @@ void print_status(const std::string& archive, const CampaignArchive& a, const Li
             static_cast<unsigned long long>(g.pending));
     }
     if (!s.workers.empty()) {
+        // A rank with several slots (tasks in flight) shows each busy slot
+        // and counts its idle ones on one line.
+        std::map<int, std::pair<std::uint32_t, std::uint32_t>> slots; // rank: (slots, idle)
+        for (const LiveStatus::Worker& w : s.workers) {
+            ++slots[w.rank].first;
+            slots[w.rank].second += w.busy ? 0 : 1;
+        }
         std::printf("\nworkers:\n");
         for (const LiveStatus::Worker& w : s.workers) {
+            const bool many = slots[w.rank].first > 1;
+            const std::string where =
+                "rank " + std::to_string(w.rank) + (many ? " slot " + std::to_string(w.slot) : "");
             if (w.busy) {
-                std::printf("  rank %d: task %s (%s, replica %u), collision %u/%u, %s; heartbeat "
+                std::printf("  %s: task %s (%s, replica %u), collision %u/%u, %s; heartbeat "
                             "%s\n",
-                            w.rank, w.task.c_str(), w.group.c_str(), w.replica, w.collision,
+                            where.c_str(), w.task.c_str(), w.group.c_str(), w.replica, w.collision,
                             w.collisions_total, w.phase.c_str(),
                             age_text(w.heartbeat_unix).c_str());
-            } else {
-                std::printf("  rank %d: idle; heartbeat %s\n", w.rank,
+            } else if (!many) {
+                std::printf("  %s: idle; heartbeat %s\n", where.c_str(),
                             age_text(w.heartbeat_unix).c_str());
+            }
+        }
+        for (const auto& [rank, count] : slots) {
+            if (count.first > 1 && count.second > 0) {
+                std::printf("  rank %d: %u of its %u slots idle\n", rank, count.second,
+                            count.first);
             }
         }
     }
@@ -521,11 +537,12 @@ int run_run(const CampaignOptions& o) {
         if (!o.stop_after.empty()) {
             options.stop_after_s = parse_duration(o.stop_after);
         }
-        options.in_flight = o.in_flight != 0 ? o.in_flight : (o.gpu ? 256u : 1u);
-        if (options.in_flight > 100000) {
-            throw InputError("--in-flight", std::to_string(options.in_flight), "[1, 100000]");
+        if (o.in_flight > 100000) {
+            throw InputError("--in-flight", std::to_string(o.in_flight), "[1, 100000]");
         }
-        if (o.gpu || options.in_flight > 1) {
+        // 0: the default (1 on the CPU; on a GPU, chosen from the device).
+        options.in_flight = o.in_flight;
+        if (o.gpu || o.in_flight > 1) {
             const std::string flag = o.gpu ? "--gpu" : "--in-flight";
             if (manifest.physics.engine != Engine::batched) {
                 return fail(exit_bad_input,
@@ -533,15 +550,12 @@ int run_run(const CampaignOptions& o) {
                                    "\"cpu\"; set engine = \"batched\" (part of every task's "
                                    "identity: a campaign of the other engine is other tasks)");
             }
-            if (comm->size() > 1) {
-                return fail(exit_bad_input,
-                            flag + " holds many tasks in one process: run it without mpirun "
-                                   "(under MPI each rank runs one task at a time for now)");
-            }
         }
         if (o.gpu) {
             options.batch_backend = BatchBackend::cuda;
-            if (std::string why; !batch_backend_available(BatchBackend::cuda, why)) {
+            // Under MPI each rank's GPUs are seen by that rank (worker_plan.hpp).
+            if (std::string why;
+                comm->size() == 1 && !batch_backend_available(BatchBackend::cuda, why)) {
                 return fail(exit_bad_input, "--gpu: " + why +
                                                 "; --in-flight K runs the same tasks on the CPU "
                                                 "with the same results");
@@ -604,6 +618,16 @@ int run_submit(CampaignOptions& o) {
         if (value < 1) {
             throw InputError(name, std::to_string(value), "[1, inf)");
         }
+    }
+    if (x.in_flight > 100000) {
+        throw InputError("--in-flight", std::to_string(x.in_flight), "[1, 100000]");
+    }
+    if ((x.gpus_per_node > 0 || x.in_flight > 1) && manifest.physics.engine != Engine::batched) {
+        throw InputError(x.gpus_per_node > 0 ? "--gpus-per-node" : "--in-flight",
+                         std::to_string(x.gpus_per_node > 0 ? x.gpus_per_node : x.in_flight),
+                         "0 (or 1 for --in-flight) while the manifest's [physics] engine is "
+                         "\"cpu\": the batched engine holds tasks in flight and runs on GPUs; "
+                         "set engine = \"batched\"");
     }
     parse_walltime(x.time);
     x.campaign_name = manifest.name;
@@ -768,14 +792,20 @@ CommandAction add_campaign_command(CLI::App& app) {
                     "the ledger at once)")
         ->capture_default_str();
     run->add_option("--in-flight", o.in_flight,
-                    "hold this many tasks at once in this process, their collisions integrated "
-                    "together on the batched engine (needs [physics] engine = \"batched\"; "
-                    "without mpirun; the results are those of one task at a time, bit for bit); "
-                    "default 1, or 256 with --gpu")
+                    "tasks each worker holds at once, their collisions integrated together on "
+                    "the batched engine (needs [physics] engine = \"batched\"; without mpirun "
+                    "the one process is the worker, under mpirun every worker rank; the results "
+                    "are those of one task at a time, bit for bit); default 1, and with --gpu "
+                    "one wave of the device's resident blocks, at most half its memory; with "
+                    "--gpu it applies to the ranks that have a GPU")
         ->check(CLI::Range(1u, 100000u));
     run->add_flag("--gpu", o.gpu,
-                  "run the batched engine on this machine's GPU (CUDA): the same results as on "
-                  "the CPU, bit for bit; exit 2 without a usable GPU, never a CPU fallback");
+                  "run the batched engine on the GPU (CUDA): without mpirun on this machine's; "
+                  "under mpirun each worker rank in turn takes a GPU of its machine that no "
+                  "other rank took and holds --in-flight tasks there, while the worker ranks "
+                  "left without one run one task at a time on the CPU beside them; the same "
+                  "results as on the CPU, bit for bit; exit 2 when no worker rank has a usable "
+                  "GPU, never a silent CPU fallback");
 
     CLI::App* submit = cmd->add_subcommand(
         "submit", "Render slurm/campaign.sbatch.in for this campaign and submit it with sbatch "
@@ -803,6 +833,18 @@ CommandAction add_campaign_command(CLI::App& app) {
         ->capture_default_str();
     submit->add_option("--mpi", o.submit.mpi, "srun --mpi plugin (pmix for Open MPI)")
         ->capture_default_str();
+    submit
+        ->add_option("--gpus-per-node", o.submit.gpus_per_node,
+                     "GPUs per node (#SBATCH --gpus-per-node) and campaign run --gpu: one worker "
+                     "rank per GPU holds tasks in flight there, the other workers run on the CPU "
+                     "beside them (needs [physics] engine = \"batched\")")
+        ->check(CLI::Range(0u, 64u))
+        ->capture_default_str();
+    submit
+        ->add_option("--in-flight", o.submit.in_flight,
+                     "campaign run --in-flight: tasks each worker (with --gpus-per-node: each "
+                     "GPU worker) holds at once; default that of campaign run")
+        ->check(CLI::Range(1u, 100000u));
     submit->add_flag("--dry-run", o.dry_run, "print the job script; submit nothing");
 
     CLI::App* summary = cmd->add_subcommand(

@@ -165,6 +165,14 @@ std::string render_sbatch(const SubmitOptions& o) {
     if (!o.qos.empty()) {
         extra += "#SBATCH --qos=" + o.qos + "\n";
     }
+    std::string run_options;
+    if (o.gpus_per_node > 0) {
+        extra += "#SBATCH --gpus-per-node=" + std::to_string(o.gpus_per_node) + "\n";
+        run_options += " --gpu";
+    }
+    if (o.in_flight > 0) {
+        run_options += " --in-flight " + std::to_string(o.in_flight);
+    }
     const std::map<std::string, std::string> values = {
         {"JOB_NAME", job_name},
         {"NODES", std::to_string(o.nodes)},
@@ -179,6 +187,7 @@ std::string render_sbatch(const SubmitOptions& o) {
         {"MANIFEST", o.manifest.empty() ? std::string() : shell_quote(o.manifest)},
         {"ARCHIVE", shell_quote(o.archive)},
         {"STOP_AFTER", format_exact(std::floor(stop_after_for(parse_walltime(o.time)))) + "s"},
+        {"RUN_OPTIONS", run_options},
     };
     std::string out(sbatch_template());
     for (const auto& [key, value] : values) {

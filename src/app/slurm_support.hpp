@@ -27,6 +27,10 @@ struct SubmitOptions {
     std::string qos;
     std::string mpi = "pmix"; ///< srun --mpi plugin
     std::uint32_t chain = 1;
+    /// GPUs per node (#SBATCH --gpus-per-node, and campaign run --gpu); 0: none.
+    std::uint32_t gpus_per_node = 0;
+    /// campaign run --in-flight; 0: its default.
+    std::uint32_t in_flight = 0;
 };
 
 /// "HH:MM:SS", "MM:SS", "D-HH:MM:SS" or minutes → seconds; throws InputError.

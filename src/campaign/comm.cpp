@@ -24,6 +24,7 @@ public:
     std::optional<Message> poll() override { return std::nullopt; }
     std::optional<Message> poll(int, int) override { return std::nullopt; }
     std::string broadcast(const std::string& bytes) override { return bytes; }
+    std::vector<std::string> gather(const std::string& bytes) override { return {bytes}; }
 };
 
 #if DUSTGROW_HAVE_MPI
@@ -59,6 +60,29 @@ public:
         MPI_Bcast(&size, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
         std::string out = rank_ == 0 ? bytes : std::string(size, '\0');
         MPI_Bcast(out.data(), static_cast<int>(size), MPI_BYTE, 0, MPI_COMM_WORLD);
+        return out;
+    }
+    std::vector<std::string> gather(const std::string& bytes) override {
+        const int size = static_cast<int>(bytes.size());
+        std::vector<int> sizes(rank_ == 0 ? static_cast<std::size_t>(size_) : 0);
+        MPI_Gather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+        std::vector<int> at(sizes.size(), 0);
+        std::string all;
+        if (rank_ == 0) {
+            int total = 0;
+            for (std::size_t r = 0; r < sizes.size(); ++r) {
+                at[r] = total;
+                total += sizes[r];
+            }
+            all.resize(static_cast<std::size_t>(total));
+        }
+        MPI_Gatherv(bytes.data(), size, MPI_BYTE, all.data(), sizes.data(), at.data(), MPI_BYTE, 0,
+                    MPI_COMM_WORLD);
+        std::vector<std::string> out;
+        for (std::size_t r = 0; r < sizes.size(); ++r) {
+            out.push_back(
+                all.substr(static_cast<std::size_t>(at[r]), static_cast<std::size_t>(sizes[r])));
+        }
         return out;
     }
 

@@ -15,7 +15,7 @@ namespace dustgrow::campaign {
 
 std::string encode(const LiveStatus& s) {
     ByteWriter out;
-    out.str("dustgrow live status 1");
+    out.str("dustgrow live status 2");
     out.str(s.campaign);
     out.str(s.state);
     out.str(s.host);
@@ -38,6 +38,7 @@ std::string encode(const LiveStatus& s) {
     out.u64(s.workers.size());
     for (const LiveStatus::Worker& w : s.workers) {
         out.u32(static_cast<std::uint32_t>(w.rank));
+        out.u32(w.slot);
         out.boolean(w.busy);
         out.str(w.task);
         out.str(w.group);
@@ -57,7 +58,11 @@ std::string encode(const LiveStatus& s) {
 
 LiveStatus decode_live_status(const std::string& bytes) {
     ByteReader in(bytes);
-    if (in.str() != "dustgrow live status 1") {
+    // Version 1 (before slots) is read too: a status taken while an older
+    // dustgrow runs the campaign.
+    const std::string magic = in.str();
+    const bool slots = magic == "dustgrow live status 2";
+    if (!slots && magic != "dustgrow live status 1") {
         throw Error("not a dustgrow live status file");
     }
     LiveStatus s;
@@ -86,6 +91,7 @@ LiveStatus decode_live_status(const std::string& bytes) {
     for (std::uint64_t i = 0; i < workers; ++i) {
         LiveStatus::Worker w;
         w.rank = static_cast<int>(in.u32());
+        w.slot = slots ? in.u32() : 0;
         w.busy = in.boolean();
         w.task = in.str();
         w.group = in.str();
@@ -120,6 +126,7 @@ std::string to_json(const LiveStatus& s) {
     for (const LiveStatus::Worker& w : s.workers) {
         JsonObject o;
         o.integer("rank", w.rank);
+        o.integer("slot", w.slot);
         o.boolean("busy", w.busy);
         o.optional_string("task", w.task);
         o.optional_string("group", w.group);

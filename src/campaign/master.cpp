@@ -30,16 +30,28 @@ namespace dustgrow::campaign::roles {
 
 namespace {
 
-struct WorkerView {
+/// A place that holds one task at a time: slot `slot` of worker rank `rank`.
+struct SlotKey {
     int rank = 0;
+    std::uint32_t slot = 0;
+    auto operator<=>(const SlotKey&) const = default;
+};
+
+struct WorkerView {
     bool busy = false;
-    bool exited = false;
+    bool drained = false; ///< asked for a task when none was left
     std::uint64_t task = 0;
     std::uint32_t collisions_done = 0;
     std::uint32_t collisions_total = 0;
     std::string phase;
     double started_unix = 0.0;
     double heartbeat_unix = 0.0;
+};
+
+struct RankView {
+    std::uint32_t slots = 1;
+    std::uint32_t drained = 0;
+    bool exited = false;
 };
 
 /// A result of the first rule for crashes, which counted every job death
@@ -54,12 +66,13 @@ bool failed_by_the_old_crash_rule(const LedgerState& state, std::uint64_t id) {
 class Master {
 public:
     Master(const Manifest& manifest, const CampaignRunOptions& options, Comm& comm,
-           const std::vector<Task>& tasks, StopWatch& stop)
+           const std::vector<Task>& tasks, StopWatch& stop, std::vector<WorkerPlan> plans)
         : manifest_(manifest)
         , options_(options)
         , comm_(comm)
         , tasks_(tasks)
         , stop_(stop)
+        , plans_(std::move(plans))
         , paths_(CampaignPaths::of(options.archive.empty() ? manifest.archive : options.archive))
         , lease_(paths_.lock, paths_.archive) {
         for (const Task& t : tasks_) {
@@ -85,9 +98,9 @@ private:
         return paths_.checkpoints + "/" + task_id_text(id) + ".h5";
     }
     std::uint32_t resumes_of(std::uint64_t id) const;
-    void started(const Task& task, int rank);
+    void started(const Task& task, SlotKey key);
     void checkpoint(std::uint64_t id, const std::string& image, std::uint32_t collisions);
-    void finished(TaskResult result, int rank);
+    void finished(TaskResult result);
     void stopped(std::uint64_t id, const std::string& image);
     void reducer_add(const TaskRecord& record);
     Summary reducer_summary();
@@ -96,9 +109,11 @@ private:
     void write_live(const char* state);
     void show_progress(bool final_line);
     void run_inline();
-    /// run_inline() with options_.in_flight tasks at once, their growths on
-    /// one batched engine (GrowthBatch); the slots show as workers 0..K-1.
+    /// run_inline() with the plan's tasks at once, their growths on one
+    /// batched engine (GrowthBatch); they show as slots 0..K-1 of rank 0.
     void run_inline_batched();
+    /// The view of the slot running task `id`, if one is.
+    WorkerView* view_of(std::uint64_t id);
     void run_distributed();
 
     const Manifest& manifest_;
@@ -106,12 +121,15 @@ private:
     Comm& comm_;
     const std::vector<Task>& tasks_;
     StopWatch& stop_;
+    std::vector<WorkerPlan> plans_; ///< by rank
     CampaignPaths paths_;
     std::map<std::uint64_t, const Task*> by_id_;
     std::optional<Ledger> ledger_;
     Lease lease_;
     std::deque<const Task*> pending_;
-    std::map<int, WorkerView> workers_;
+    std::map<SlotKey, WorkerView> workers_;
+    std::map<int, RankView> ranks_;            ///< the worker ranks (distributed)
+    std::map<std::uint64_t, SlotKey> running_; ///< where each task in flight runs
     Reducer local_reducer_;
     std::uint64_t run_now_ = 0;
     std::uint64_t failed_now_ = 0;
@@ -263,10 +281,15 @@ std::uint32_t Master::resumes_of(std::uint64_t id) const {
     return starts == ledger_->state().starts.end() ? 0 : starts->second;
 }
 
-void Master::started(const Task& task, int rank) {
-    ledger_->record_started(task.id, rank);
-    WorkerView& w = workers_[rank];
-    w.rank = rank;
+WorkerView* Master::view_of(std::uint64_t id) {
+    const auto found = running_.find(id);
+    return found == running_.end() ? nullptr : &workers_[found->second];
+}
+
+void Master::started(const Task& task, SlotKey key) {
+    ledger_->record_started(task.id, key.rank);
+    running_[task.id] = key;
+    WorkerView& w = workers_[key];
     w.busy = true;
     w.task = task.id;
     w.collisions_done = 0;
@@ -280,7 +303,7 @@ void Master::checkpoint(std::uint64_t id, const std::string& image, std::uint32_
     ledger_->record_progress(id, collisions); // progress: a later job death costs no retry
 }
 
-void Master::finished(TaskResult result, int rank) {
+void Master::finished(TaskResult result) {
     const Task& task = *by_id_.at(result.task_id);
     const auto stalls = ledger_->state().stalls.find(task.id);
     result.stalls = stalls == ledger_->state().stalls.end() ? 0 : stalls->second;
@@ -290,9 +313,18 @@ void Master::finished(TaskResult result, int rank) {
     reducer_add(record);
     ++run_now_;
     archive_dirty_ = true;
-    WorkerView& w = workers_[rank];
-    w.busy = false;
-    w.heartbeat_unix = unix_now();
+    std::string where = "rank 0";
+    if (const auto found = running_.find(task.id); found != running_.end()) {
+        const SlotKey key = found->second;
+        where = "rank " + std::to_string(key.rank);
+        if (plans_.at(static_cast<std::size_t>(key.rank)).slots > 1) {
+            where += " slot " + std::to_string(key.slot);
+        }
+        WorkerView& w = workers_[found->second];
+        w.busy = false;
+        w.heartbeat_unix = unix_now();
+        running_.erase(found);
+    }
     const std::string label =
         group_label(group_of(task.coordinates)) + "/r" + std::to_string(task.coordinates.replica);
     if (result.failed) {
@@ -301,8 +333,8 @@ void Master::finished(TaskResult result, int rank) {
         log_line("task %s (%s) FAILED: %s", task_id_text(task.id).c_str(), label.c_str(),
                  result.failure_reason.c_str());
     } else if (!options_.terminal) {
-        log_line("task %s (%s) done on rank %d: %u collisions, %.3g s growing, %.3g s measuring",
-                 task_id_text(task.id).c_str(), label.c_str(), rank, result.collisions,
+        log_line("task %s (%s) done on %s: %u collisions, %.3g s growing, %.3g s measuring",
+                 task_id_text(task.id).c_str(), label.c_str(), where.c_str(), result.collisions,
                  result.growth_wall_s, result.metrics_wall_s);
     }
 }
@@ -312,10 +344,9 @@ void Master::stopped(std::uint64_t id, const std::string& image) {
         write_file_atomically(checkpoint_path(id), image);
     }
     ledger_->record_stopped(id);
-    for (auto& [rank, w] : workers_) {
-        if (w.busy && w.task == id) {
-            w.busy = false;
-        }
+    if (WorkerView* w = view_of(id)) {
+        w->busy = false;
+        running_.erase(id);
     }
 }
 
@@ -377,9 +408,10 @@ void Master::write_live(const char* state) {
             ++(r->second.result.failed ? live.failed : live.done);
         }
     }
-    for (const auto& [rank, w] : workers_) {
+    for (const auto& [key, w] : workers_) {
         LiveStatus::Worker v;
-        v.rank = rank;
+        v.rank = key.rank;
+        v.slot = key.slot;
         v.busy = w.busy;
         v.heartbeat_unix = w.heartbeat_unix;
         if (w.busy) {
@@ -435,7 +467,7 @@ void Master::show_progress(bool final_line) {
         done += ledger_->state().results.count(t.id);
     }
     std::uint64_t running = 0;
-    for (const auto& [rank, w] : workers_) {
+    for (const auto& [key, w] : workers_) {
         running += w.busy ? 1 : 0;
     }
     const double elapsed = seconds_since(started_);
@@ -470,15 +502,17 @@ void Master::maintain(bool force) {
 void Master::run_inline_batched() {
     struct Slot {
         const Task* task = nullptr;
-        int key = 0; ///< its WorkerView
+        std::uint32_t key = 0; ///< its slot
         std::unique_ptr<TaskExecution> execution;
     };
-    GrowthBatch batch(options_.batch_backend);
+    const WorkerPlan& plan = plans_.at(0);
+    take_device(plan, 0);
+    GrowthBatch batch(plan.backend);
     std::vector<std::unique_ptr<Slot>> slots; // by the batch's growth index
-    std::vector<int> free_keys;
-    for (int key = static_cast<int>(options_.in_flight) - 1; key >= 0; --key) {
+    std::vector<std::uint32_t> free_keys;
+    for (std::uint32_t key = plan.slots; key-- > 0;) {
         free_keys.push_back(key);
-        workers_[key].rank = key;
+        workers_[{0, key}];
     }
     const auto start_next = [&] {
         if (stop_.check() || free_keys.empty()) {
@@ -493,12 +527,12 @@ void Master::run_inline_batched() {
         slot->task = &task;
         slot->key = free_keys.back();
         free_keys.pop_back();
-        started(task, slot->key);
+        started(task, {0, slot->key});
         const std::uint64_t id = task.id;
-        WorkerView& view = workers_[slot->key];
-        TaskRunControl control =
-            task_control(options_, manifest_.records_trajectory(task.coordinates.replica), stop_,
-                         [this] { maintain(false); });
+        WorkerView& view = workers_[{0, slot->key}];
+        TaskRunControl control = task_control(
+            options_, plan.backend, manifest_.records_trajectory(task.coordinates.replica), stop_,
+            [this] { maintain(false); });
         control.checkpoint = [this, id](const std::string& image, std::uint32_t collisions) {
             checkpoint(id, image, collisions);
             maintain(false);
@@ -524,7 +558,7 @@ void Master::run_inline_batched() {
             log_line("task %s: %s", task_id_text(id).c_str(), run.checkpoint_note.c_str());
         }
         if (run.outcome == TaskOutcome::finished) {
-            finished(std::move(run.result), slot.key);
+            finished(std::move(run.result));
         } else {
             stopped(id, run.checkpoint_image);
         }
@@ -533,19 +567,19 @@ void Master::run_inline_batched() {
         maintain(false);
         start_next();
     };
-    for (std::uint32_t k = 0; k < options_.in_flight; ++k) {
+    for (std::uint32_t k = 0; k < plan.slots; ++k) {
         start_next();
     }
     batch.run();
 }
 
 void Master::run_inline() {
-    if (options_.in_flight > 1) {
+    const WorkerPlan& plan = plans_.at(0);
+    if (plan.slots > 1 || plan.backend == BatchBackend::cuda) {
         run_inline_batched();
         return;
     }
-    WorkerView& self = workers_[0];
-    self.rank = 0;
+    WorkerView& self = workers_[{0, 0}];
     while (!stop_.check()) {
         const std::optional<const Task*> next = next_task();
         if (!next) {
@@ -554,12 +588,12 @@ void Master::run_inline() {
         const Task& task = **next;
         const std::uint64_t id = task.id;
         const std::uint32_t resumes = resumes_of(id);
-        started(task, 0);
+        started(task, {0, 0});
         // The live status, the lock and the archive are kept up to date while
         // the task runs (also while it measures, which reports no collisions).
-        TaskRunControl control =
-            task_control(options_, manifest_.records_trajectory(task.coordinates.replica), stop_,
-                         [this] { maintain(false); });
+        TaskRunControl control = task_control(
+            options_, plan.backend, manifest_.records_trajectory(task.coordinates.replica), stop_,
+            [this] { maintain(false); });
         control.checkpoint = [&](const std::string& image, std::uint32_t collisions) {
             checkpoint(id, image, collisions);
             maintain(false);
@@ -577,7 +611,7 @@ void Master::run_inline() {
             log_line("task %s: %s", task_id_text(id).c_str(), run.checkpoint_note.c_str());
         }
         if (run.outcome == TaskOutcome::finished) {
-            finished(std::move(run.result), 0);
+            finished(std::move(run.result));
         } else {
             stopped(id, run.checkpoint_image);
         }
@@ -587,7 +621,11 @@ void Master::run_inline() {
 
 void Master::run_distributed() {
     for (int r = first_worker(); r < comm_.size(); ++r) {
-        workers_[r].rank = r;
+        const std::uint32_t slots = plans_.at(static_cast<std::size_t>(r)).slots;
+        ranks_[r].slots = slots;
+        for (std::uint32_t k = 0; k < slots; ++k) {
+            workers_[{r, k}];
+        }
     }
     bool stopping = false;
     std::optional<Clock::time_point> stop_time;
@@ -596,15 +634,15 @@ void Master::run_distributed() {
             stopping = true;
             stop_time = Clock::now();
             log_line("stopping: asking the workers to checkpoint");
-            for (auto& [rank, w] : workers_) {
-                if (!w.exited) {
+            for (auto& [rank, r] : ranks_) {
+                if (!r.exited) {
                     comm_.send(rank, tag_stop, {});
                 }
             }
         }
         bool all_exited = true;
-        for (const auto& [rank, w] : workers_) {
-            all_exited = all_exited && w.exited;
+        for (const auto& [rank, r] : ranks_) {
+            all_exited = all_exited && r.exited;
         }
         if (all_exited) {
             break;
@@ -612,7 +650,7 @@ void Master::run_distributed() {
         if (stopping && seconds_since(*stop_time) > options_.grace_s) {
             log_line("the grace period of %.0f s is over; leaving the workers that did not answer",
                      options_.grace_s);
-            for (auto& [rank, w] : workers_) {
+            for (auto& [key, w] : workers_) {
                 if (w.busy) {
                     ledger_->record_stopped(w.task); // a stop, not a crash: keeps its retries
                     w.busy = false;
@@ -627,21 +665,37 @@ void Master::run_distributed() {
             std::this_thread::sleep_for(std::chrono::milliseconds(2));
             continue;
         }
-        WorkerView& w = workers_[m->source];
-        w.heartbeat_unix = unix_now();
         ByteReader in(m->bytes);
+        // The slot a message is about: named in a request, else by its task.
+        const auto view_for = [&](std::uint64_t id) -> WorkerView* {
+            WorkerView* w = view_of(id);
+            if (w != nullptr) {
+                w->heartbeat_unix = unix_now();
+            }
+            return w;
+        };
         switch (m->tag) {
         case tag_ready: {
             if (in.boolean()) {
                 stop_.set(); // a worker was signalled: the whole campaign stops
             }
+            const SlotKey key{m->source, in.u32()};
+            RankView& rank = ranks_.at(m->source);
+            WorkerView& w = workers_[key];
+            w.heartbeat_unix = unix_now();
             const std::optional<const Task*> next =
                 stopping || stop_.check() ? std::nullopt : next_task();
             if (!next) {
-                ByteWriter out;
-                out.boolean(stop_.check());
-                comm_.send(m->source, tag_exit, out.bytes());
-                w.exited = true;
+                if (!w.drained) {
+                    w.drained = true;
+                    ++rank.drained;
+                }
+                if (rank.drained == rank.slots && !rank.exited) {
+                    ByteWriter out;
+                    out.boolean(stop_.check());
+                    comm_.send(m->source, tag_exit, out.bytes());
+                    rank.exited = true;
+                }
                 break;
             }
             const Task& task = **next;
@@ -649,25 +703,30 @@ void Master::run_distributed() {
             out.u64(task.id);
             out.u32(resumes_of(task.id));
             out.str(read_file(checkpoint_path(task.id)));
-            started(task, m->source);
+            out.u32(key.slot);
+            started(task, key);
             comm_.send(m->source, tag_task, out.bytes());
             break;
         }
         case tag_progress: {
-            in.u64();
-            w.collisions_done = in.u32();
-            w.collisions_total = in.u32();
-            w.phase = in.str();
+            if (WorkerView* w = view_for(in.u64())) {
+                w->collisions_done = in.u32();
+                w->collisions_total = in.u32();
+                w->phase = in.str();
+            }
             break;
         }
         case tag_checkpoint: {
             const std::uint64_t id = in.u64();
-            w.collisions_done = in.u32();
-            checkpoint(id, in.str(), w.collisions_done);
+            const std::uint32_t done = in.u32();
+            if (WorkerView* w = view_for(id)) {
+                w->collisions_done = done;
+            }
+            checkpoint(id, in.str(), done);
             break;
         }
         case tag_result:
-            finished(decode_task_result(in), m->source);
+            finished(decode_task_result(in));
             break;
         case tag_stopped: {
             const std::uint64_t id = in.u64();
@@ -732,16 +791,35 @@ CampaignRunResult Master::run() {
 } // namespace
 
 CampaignRunResult master_rank(const Manifest& manifest, const CampaignRunOptions& options,
-                              Comm& comm, const std::vector<Task>& tasks, StopWatch& stop) {
-    Master master(manifest, options, comm, tasks, stop);
+                              Comm& comm, const std::vector<Task>& tasks, StopWatch& stop,
+                              const std::vector<std::string>& offers) {
     std::string refused;
+    std::vector<WorkerPlan> plans;
     try {
-        refused = master.prepare();
+        std::vector<RankOffer> seen;
+        for (const std::string& bytes : offers) {
+            seen.push_back(decode_rank_offer(bytes));
+        }
+        WorkerPlanRequest request;
+        request.gpu = options.batch_backend == BatchBackend::cuda;
+        request.in_flight = options.in_flight;
+        request.max_monomers = largest_task(tasks);
+        plans = plan_workers(seen, comm.size() >= 3 ? 2 : comm.size() - 1, request);
     } catch (const Error& e) {
-        refused = e.what();
+        refused =
+            std::string(options.batch_backend == BatchBackend::cuda ? "--gpu: " : "") + e.what();
+    }
+    Master master(manifest, options, comm, tasks, stop, plans);
+    if (refused.empty()) {
+        try {
+            refused = master.prepare();
+        } catch (const Error& e) {
+            refused = e.what();
+        }
     }
     ByteWriter verdict;
     verdict.str(refused);
+    verdict.str(encode(plans));
     comm.broadcast(verdict.bytes());
     if (!refused.empty()) {
         CampaignRunResult result;

@@ -2,6 +2,7 @@
 // What the campaign's ranks share (roles.hpp).
 #include "roles.hpp"
 
+#include <algorithm>
 #include <cstdarg>
 #include <cstdio>
 #include <ctime>
@@ -43,14 +44,14 @@ std::string campaign_identity_text(const Manifest& m) {
     return campaign_physics_text(m) + "campaign_seed = " + std::to_string(m.seed) + "\n";
 }
 
-TaskRunControl task_control(const CampaignRunOptions& options, bool trajectory, StopWatch& stop,
-                            std::function<void()> also) {
+TaskRunControl task_control(const CampaignRunOptions& options, BatchBackend backend,
+                            bool trajectory, StopWatch& stop, std::function<void()> also) {
     TaskRunControl control;
     control.threads = options.threads;
     control.record_trajectory = trajectory;
     control.checkpoint_interval_s = options.checkpoint_interval_s;
     control.stop_requested = stop.flag();
-    control.batch_backend = options.batch_backend;
+    control.batch_backend = backend;
     control.poll = [&stop, also = std::move(also), last = Clock::now()]() mutable {
         if (seconds_since(last) < 0.05) {
             return;
@@ -62,6 +63,23 @@ TaskRunControl task_control(const CampaignRunOptions& options, bool trajectory, 
         }
     };
     return control;
+}
+
+std::uint32_t largest_task(const std::vector<Task>& tasks) {
+    std::uint32_t most = 0;
+    for (const Task& t : tasks) {
+        most = std::max(most, t.coordinates.n_monomers);
+    }
+    return most;
+}
+
+void take_device(const WorkerPlan& plan, int rank) {
+    if (plan.backend != BatchBackend::cuda) {
+        return;
+    }
+    use_batch_device(plan.device);
+    log_line("rank %d: %u tasks in flight on GPU %d, %s (%s)", rank, plan.slots, plan.device,
+             plan.device_name.c_str(), plan.device_id.c_str());
 }
 
 } // namespace dustgrow::campaign::roles

@@ -12,6 +12,7 @@
 #include "dustgrow/campaign/runner.hpp"
 #include "dustgrow/campaign/task.hpp"
 #include "dustgrow/campaign/task_runner.hpp"
+#include "dustgrow/campaign/worker_plan.hpp"
 
 #include <atomic>
 #include <chrono>
@@ -25,16 +26,16 @@ namespace dustgrow::campaign::roles {
 using Clock = std::chrono::steady_clock;
 
 enum Tag : int {
-    tag_ready = 1,           // worker → master: idle (u8: worker's own stop flag)
-    tag_task = 2,            // master → worker: u64 id, u32 resumes, str checkpoint image
-    tag_exit = 3,            // master → worker or reducer: no more work
-    tag_stop = 4,            // master → worker: stop the current task now
-    tag_progress = 5,        // worker → master: u64 id, u32 done, u32 total, str phase
-    tag_checkpoint = 6,      // worker → master: u64 id, u32 done, str image
-    tag_result = 7,          // worker → master: TaskResult
-    tag_stopped = 8,         // worker → master: u64 id, str image
-    tag_note = 9,            // worker → master: str log line
-    tag_reduce_add = 10,     // master → reducer: TaskMetrics
+    tag_ready = 1,       // worker → master: a slot is idle (u8 the worker's stop flag, u32 slot)
+    tag_task = 2,        // master → worker: u64 id, u32 resumes, str checkpoint image, u32 slot
+    tag_exit = 3,        // master → worker or reducer: no more work (for any of its slots)
+    tag_stop = 4,        // master → worker: stop the current task now
+    tag_progress = 5,    // worker → master: u64 id, u32 done, u32 total, str phase
+    tag_checkpoint = 6,  // worker → master: u64 id, u32 done, str image
+    tag_result = 7,      // worker → master: TaskResult
+    tag_stopped = 8,     // worker → master: u64 id, str image
+    tag_note = 9,        // worker → master: str log line
+    tag_reduce_add = 10, // master → reducer: TaskMetrics
     tag_reduce_request = 11, // master → reducer: send the summary
     tag_reduce_summary = 12, // reducer → master: Summary
 };
@@ -83,24 +84,33 @@ private:
     std::atomic<bool> flag_{false};
 };
 
-/// What every task run gets: threads, trajectory, checkpoint interval, the
-/// stop flag, and a poll that (at most every 50 ms) checks signals and the
-/// deadline and then does `also`.
-TaskRunControl task_control(const CampaignRunOptions& options, bool trajectory, StopWatch& stop,
-                            std::function<void()> also = {});
+/// What every task run gets: threads, the batched engine's back end,
+/// trajectory, checkpoint interval, the stop flag, and a poll that (at most
+/// every 50 ms) checks signals and the deadline and then does `also`.
+TaskRunControl task_control(const CampaignRunOptions& options, BatchBackend backend,
+                            bool trajectory, StopWatch& stop, std::function<void()> also = {});
 
 /// The reducer rank (rank 1 of ≥ 3). Returns whether the campaign stopped
 /// (rather than completed).
 bool reducer_loop(Comm& comm);
 
-/// A worker rank. Returns whether the campaign stopped (rather than completed).
+/// A worker rank, holding `plan.slots` tasks at once (worker_plan.hpp).
+/// Returns whether the campaign stopped (rather than completed).
 bool worker_loop(Comm& comm, const std::vector<Task>& tasks, const Manifest& manifest,
-                 const CampaignRunOptions& options, StopWatch& stop);
+                 const CampaignRunOptions& options, StopWatch& stop, const WorkerPlan& plan);
 
-/// Rank 0: checks the archive and takes the lease, tells the other ranks
-/// whether the run goes ahead (a broadcast every rank takes part in), and
+/// Rank 0: plans the workers from every rank's `offers` (by rank), checks
+/// the archive and takes the lease, tells the other ranks whether the run
+/// goes ahead and their plans (a broadcast every rank takes part in), and
 /// runs the campaign.
 CampaignRunResult master_rank(const Manifest& manifest, const CampaignRunOptions& options,
-                              Comm& comm, const std::vector<Task>& tasks, StopWatch& stop);
+                              Comm& comm, const std::vector<Task>& tasks, StopWatch& stop,
+                              const std::vector<std::string>& offers);
+
+/// The most monomers of any task (the default tasks in flight on a GPU).
+std::uint32_t largest_task(const std::vector<Task>& tasks);
+
+/// Makes the thread's GPU the plan's (cuda back end) and says so on stderr.
+void take_device(const WorkerPlan& plan, int rank);
 
 } // namespace dustgrow::campaign::roles

@@ -8,6 +8,7 @@
 #include "roles.hpp"
 
 #include "dustgrow/campaign/serialize.hpp"
+#include "dustgrow/campaign/worker_plan.hpp"
 
 namespace dustgrow::campaign {
 
@@ -20,8 +21,11 @@ CampaignRunResult run_campaign(const Manifest& manifest, const CampaignRunOption
                                Comm& comm) {
     roles::StopWatch stop(options);
     const std::vector<Task> tasks = expand_tasks(manifest);
+    // What GPUs each rank sees, for rank 0's plan of the workers.
+    const std::vector<std::string> offers =
+        comm.gather(encode(own_offer(options.batch_backend == BatchBackend::cuda)));
     if (comm.rank() == 0) {
-        return roles::master_rank(manifest, options, comm, tasks, stop);
+        return roles::master_rank(manifest, options, comm, tasks, stop, offers);
     }
     const std::string verdict = comm.broadcast({});
     ByteReader in(verdict);
@@ -31,9 +35,11 @@ CampaignRunResult run_campaign(const Manifest& manifest, const CampaignRunOption
         result.outcome = CampaignOutcome::refused;
         return result;
     }
+    const std::vector<WorkerPlan> plans = decode_worker_plans(in.str());
     const bool stopped = comm.rank() == 1 && comm.size() >= 3
                              ? roles::reducer_loop(comm)
-                             : roles::worker_loop(comm, tasks, manifest, options, stop);
+                             : roles::worker_loop(comm, tasks, manifest, options, stop,
+                                                  plans.at(static_cast<std::size_t>(comm.rank())));
     result.outcome = stopped ? CampaignOutcome::stopped : CampaignOutcome::complete;
     return result;
 }

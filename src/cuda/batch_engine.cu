@@ -89,6 +89,50 @@ bool cuda_device_available(std::string& why) {
     return true;
 }
 
+std::vector<BatchDevice> cuda_devices(std::string& why) {
+    std::vector<BatchDevice> devices;
+    int count = 0;
+    const cudaError_t status = cudaGetDeviceCount(&count);
+    if (status != cudaSuccess) {
+        why = std::string("no CUDA device: ") + cudaGetErrorString(status);
+        return devices;
+    }
+    if (count == 0) {
+        why = "no CUDA device";
+    }
+    static const char* hex = "0123456789abcdef";
+    for (int d = 0; d < count; ++d) {
+        cudaDeviceProp p{};
+        if (const cudaError_t e = cudaGetDeviceProperties(&p, d); e != cudaSuccess) {
+            why = "CUDA device " + std::to_string(d) + ": " + cudaGetErrorString(e);
+            continue;
+        }
+        BatchDevice b;
+        b.index = d;
+        b.id = "GPU-";
+        for (int k = 0; k < 16; ++k) {
+            const auto byte = static_cast<unsigned char>(p.uuid.bytes[k]);
+            b.id += hex[byte >> 4];
+            b.id += hex[byte & 15];
+        }
+        b.name = p.name;
+        b.memory_bytes = p.totalGlobalMem;
+        b.multiprocessors = static_cast<std::uint32_t>(p.multiProcessorCount);
+        b.threads_per_multiprocessor = static_cast<std::uint32_t>(p.maxThreadsPerMultiProcessor);
+        devices.push_back(b);
+    }
+    return devices;
+}
+
+bool cuda_use_device(int index, std::string& why) {
+    const cudaError_t status = cudaSetDevice(index);
+    if (status != cudaSuccess) {
+        why = "CUDA device " + std::to_string(index) + ": " + cudaGetErrorString(status);
+        return false;
+    }
+    return true;
+}
+
 namespace {
 
 /// Device copies of a batch's arrays, freed on every path.

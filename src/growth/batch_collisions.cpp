@@ -12,6 +12,7 @@
 #include "dustgrow/dem/batch_cuda.hpp"
 #endif
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -42,6 +43,45 @@ bool batch_backend_available(BatchBackend backend, std::string& why) {
     why = "this dustgrow was built without CUDA (CMake found no nvcc or no CUDA runtime)";
     return false;
 #endif
+}
+
+std::vector<BatchDevice> batch_devices(std::string& why) {
+#if DUSTGROW_BATCH_CUDA
+    return cuda_devices(why);
+#else
+    why = "this dustgrow was built without CUDA (CMake found no nvcc or no CUDA runtime)";
+    return {};
+#endif
+}
+
+void use_batch_device(int index) {
+#if DUSTGROW_BATCH_CUDA
+    if (std::string why; !cuda_use_device(index, why)) {
+        throw Error(why);
+    }
+#else
+    throw Error("CUDA device " + std::to_string(index) +
+                ": this dustgrow was built without CUDA (CMake found no nvcc or no CUDA runtime)");
+#endif
+}
+
+std::uint64_t batch_device_bytes(std::uint32_t monomers) {
+    constexpr std::uint64_t slots = 16; // BatchEngine's history entries per monomer
+    // 20 arrays of the engine's view, the history table's two halves, the
+    // collision records' 6 per-monomer arrays.
+    const std::uint64_t per_monomer = 20 * sizeof(double) +
+                                      2 * slots * (sizeof(std::uint32_t) + sizeof(double)) +
+                                      6 * sizeof(double);
+    const std::uint64_t per_system = sizeof(PairCoefficients) + sizeof(BatchCollisionState) +
+                                     2 * sizeof(std::uint64_t) + 2 * sizeof(std::uint32_t);
+    return per_monomer * monomers + per_system;
+}
+
+std::uint32_t default_in_flight(const BatchDevice& device, std::uint32_t monomers) {
+    const std::uint64_t wave = static_cast<std::uint64_t>(device.multiprocessors) *
+                               (device.threads_per_multiprocessor / batch_threads_per_block);
+    const std::uint64_t fit = device.memory_bytes / 2 / batch_device_bytes(std::max(monomers, 1u));
+    return static_cast<std::uint32_t>(std::clamp<std::uint64_t>(std::min(wave, fit), 1, 100000));
 }
 
 BatchCollisions::BatchCollisions(BatchBackend backend, std::uint32_t slots)
@@ -143,8 +183,8 @@ BatchCollisionView BatchCollisions::collision_view() {
 
 void BatchCollisions::run_kernels() {
     if (backend_ == BatchBackend::cuda) {
-        const std::string error =
-            cuda_collision_steps(engine_.view(), collision_view(), engine_.monomers());
+        const std::string error = cuda_collision_steps(engine_.view(), collision_view(),
+                                                       engine_.monomers(), batch_threads_per_block);
         if (!error.empty()) {
             throw Error("the CUDA back end failed: " + error);
         }

@@ -937,6 +937,9 @@ std::vector<GrowthBatch::Outcome> GrowthBatch::run() {
         }
     };
     while (started < tasks.size() || !shared.pending.empty()) {
+        if (between_rounds) {
+            between_rounds();
+        }
         while (started < tasks.size()) {
             outcomes.emplace_back();
             reported.push_back(false);

@@ -7,6 +7,7 @@
 #include "dustgrow/archive/campaign_archive.hpp"
 #include "dustgrow/campaign/ledger.hpp"
 #include "dustgrow/campaign/runner.hpp"
+#include "dustgrow/campaign/worker_plan.hpp"
 #include "dustgrow/core/random.hpp"
 #include "dustgrow/growth/batch_backend.hpp"
 
@@ -21,6 +22,7 @@
 #include <fstream>
 #include <map>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <sys/wait.h>
 #include <thread>
@@ -208,11 +210,35 @@ protected:
         reference_ = new CampaignArchive(read_campaign_archive(archive));
         reference_csv_ = new std::string(summary_csv_of(archive));
     }
+    /// The small campaign on the batched engine, and its archive from one
+    /// uninterrupted single-process run (made once, on first use).
+    static const std::string& batched_manifest() {
+        if (batched_manifest_ == nullptr) {
+            std::string text = small_manifest;
+            text.replace(text.find("[physics]\n"), 10, "[physics]\nengine = \"batched\"\n");
+            batched_manifest_ = new std::string(write_manifest(*dir_, "batched.toml", text));
+        }
+        return *batched_manifest_;
+    }
+    static const CampaignArchive& batched_reference() {
+        if (batched_reference_ == nullptr) {
+            const std::string whole = *dir_ + "/batched-whole.h5";
+            const std::string log = *dir_ + "/batched-whole.log";
+            EXPECT_EQ(shell(run_line(0, batched_manifest(), whole) + " >/dev/null 2>" + log), 0)
+                << testing::read_file(log);
+            batched_reference_ = new CampaignArchive(read_campaign_archive(whole));
+        }
+        return *batched_reference_;
+    }
     static std::string* dir_;
     static std::string* manifest_;
     static CampaignArchive* reference_;
     static std::string* reference_csv_;
+    static std::string* batched_manifest_;
+    static CampaignArchive* batched_reference_;
 };
+std::string* Campaign::batched_manifest_ = nullptr;
+CampaignArchive* Campaign::batched_reference_ = nullptr;
 std::string* Campaign::dir_ = nullptr;
 std::string* Campaign::manifest_ = nullptr;
 CampaignArchive* Campaign::reference_ = nullptr;
@@ -337,13 +363,8 @@ void kill_and_resume(Victim victim, const std::string& dir, const std::string& m
 // Its tasks are other tasks than the CPU engine's (the engine is part of the
 // identity) with the same seeds.
 TEST_F(Campaign, BatchedEngineCampaignResumesAfterKillAndRepeatsItself) {
-    std::string text = small_manifest;
-    text.replace(text.find("[physics]\n"), 10, "[physics]\nengine = \"batched\"\n");
-    const std::string manifest = write_manifest(*dir_, "batched.toml", text);
-    const std::string whole = *dir_ + "/batched-whole.h5";
-    ASSERT_EQ(shell(run_line(0, manifest, whole) + " >/dev/null 2>" + *dir_ + "/batched.log"), 0)
-        << testing::read_file(*dir_ + "/batched.log");
-    const CampaignArchive reference = read_campaign_archive(whole);
+    const std::string& manifest = batched_manifest();
+    const CampaignArchive& reference = batched_reference();
     ASSERT_EQ(reference.tasks.size(), small_tasks);
     for (std::size_t i = 0; i < small_tasks; ++i) {
         EXPECT_FALSE(reference.tasks[i].result.failed) << reference.tasks[i].result.failure_reason;
@@ -932,6 +953,72 @@ TEST_F(Campaign, BadManifestsAreRejectedBeforeAnyWorkAndTheArchiveIsUntouched) {
         EXPECT_EQ(testing::read_file(paths.ledger), ledger_before) << "case " << i;
         const auto v = testing::run_dustgrow("campaign validate " + manifest);
         EXPECT_EQ(v.status, i + 1 == cases.size() ? 0 : 2) << "case " << i << ": " << v.err;
+    }
+}
+
+// Worker ranks holding tasks in flight (campaign run --in-flight under
+// mpirun; the GPU worker's shape, on the host back end): 4 ranks, 3 tasks in
+// flight on each of the 2 workers, give the archive of one process running
+// one task at a time, bit for bit. With 3 ranks and 4 in flight the status
+// shows the worker's 4 slots while it runs; stopped then (SIGUSR1 to mpirun)
+// and resumed with 4 ranks and 2 in flight: the same archive again. --gpu
+// under mpirun with no GPU on any worker: exit 2 naming the host and why.
+TEST_F(Campaign, WorkerRanksHoldTasksInFlightWithTheSameResults) {
+    const std::string& manifest = batched_manifest();
+    const CampaignArchive& reference = batched_reference();
+    ASSERT_EQ(reference.tasks.size(), small_tasks);
+    const std::string log = *dir_ + "/slots.log";
+    const std::string four = *dir_ + "/slots-np4.h5";
+    ASSERT_EQ(shell(run_line(4, manifest, four, "--in-flight 3") + " >>" + log + " 2>&1"), 0)
+        << testing::read_file(log);
+    expect_same_results(read_campaign_archive(four), reference, "np 4, 3 in flight each");
+    EXPECT_NE(testing::read_file(log).find(" slot "), std::string::npos) << testing::read_file(log);
+
+    const std::string stopped = *dir_ + "/slots-stopped.h5";
+    const pid_t launcher = spawn_shell(run_line(3, manifest, stopped, "--in-flight 4"), log);
+    std::string seen;
+    const bool shown = wait_until(
+        [&] {
+            if (!std::ifstream(CampaignPaths::of(stopped).live).good()) {
+                return false;
+            }
+            const auto status = testing::run_dustgrow("campaign status --json " + stopped);
+            std::set<int> slots;
+            const std::regex slot("\"rank\": 2, \"slot\": ([0-9]+), \"busy\": (true|false)");
+            bool busy = false;
+            for (std::sregex_iterator m(status.out.begin(), status.out.end(), slot), end; m != end;
+                 ++m) {
+                slots.insert(std::stoi((*m)[1].str()));
+                busy = busy || (*m)[2].str() == "true";
+            }
+            seen = status.out;
+            return status.out.find("\"state\": \"running\"") != std::string::npos &&
+                   slots == std::set<int>{0, 1, 2, 3} && busy;
+        },
+        "the status of " + stopped + " to show rank 2's four slots, one busy");
+    EXPECT_TRUE(shown) << seen;
+    ::kill(launcher, SIGUSR1); // mpirun forwards it to the ranks: a stop
+    const int status = wait_status(launcher);
+    EXPECT_TRUE(status == 3 || status == 0) << status << testing::read_file(log);
+    ASSERT_EQ(shell(run_line(4, manifest, stopped, "--in-flight 2") + " >>" + log + " 2>&1"), 0)
+        << testing::read_file(log);
+    EXPECT_EQ(Ledger::read(CampaignPaths::of(stopped).ledger).finished_records, small_tasks);
+    expect_same_results(read_campaign_archive(stopped), reference,
+                        "np 3 with 4 in flight, stopped, then np 4 with 2");
+
+    std::string why;
+    if (!batch_backend_available(BatchBackend::cuda, why)) {
+        const std::string never = *dir_ + "/slots-never.h5";
+        const std::string gpu_log = *dir_ + "/slots-gpu.log";
+        EXPECT_EQ(shell(run_line(3, manifest, never, "--gpu") + " >" + gpu_log + " 2>&1"), 2);
+        const std::string text = testing::read_file(gpu_log);
+        EXPECT_NE(
+            text.find("--gpu: no worker rank has a usable GPU; " + campaign::own_offer(false).host),
+            std::string::npos)
+            << text;
+        EXPECT_NE(text.find(why), std::string::npos) << text;
+        EXPECT_FALSE(std::ifstream(never).good());
+        EXPECT_FALSE(std::ifstream(CampaignPaths::of(never).ledger).good());
     }
 }
 

@@ -42,6 +42,25 @@ TEST(CampaignCli, DryRunRendersAPreemptibleJob) {
           "--archive '/tmp/x/demo.h5' --threads 4 --stop-after 6960s", "scontrol requeue"}) {
         EXPECT_NE(r.out.find(line), std::string::npos) << line << "\n" << r.out;
     }
+    // GPUs: one line for SLURM, --gpu (and --in-flight) for the run; only for
+    // a campaign on the batched engine.
+    const std::string dir = testing::fresh_directory("submit-gpu");
+    std::string text = testing::read_file(DUSTGROW_SOURCE_DIR "/campaigns/demo.toml");
+    ASSERT_NE(text.find("[physics]\n"), std::string::npos);
+    text.replace(text.find("[physics]\n"), 10, "[physics]\nengine = \"batched\"\n");
+    std::ofstream(dir + "/gpu.toml") << text;
+    const auto gpu = testing::run_dustgrow("campaign submit " + dir +
+                                           "/gpu.toml --dry-run --gpus-per-node 2 --in-flight 512 "
+                                           "--time 02:00:00 --archive /tmp/x/gpu.h5");
+    ASSERT_EQ(gpu.status, 0) << gpu.err;
+    EXPECT_NE(gpu.out.find("#SBATCH --gpus-per-node=2\n"), std::string::npos) << gpu.out;
+    EXPECT_NE(gpu.out.find("--stop-after 6960s --gpu --in-flight 512 &"), std::string::npos)
+        << gpu.out;
+    EXPECT_EQ(r.out.find("--gpu"), std::string::npos) << r.out;
+    const auto cpu = testing::run_dustgrow("campaign submit --dry-run --gpus-per-node 1");
+    EXPECT_EQ(cpu.status, 2);
+    EXPECT_NE(cpu.err.find("--gpus-per-node = 1"), std::string::npos) << cpu.err;
+    EXPECT_NE(cpu.err.find("engine = \"batched\""), std::string::npos) << cpu.err;
     const auto bad = testing::run_dustgrow("campaign submit --dry-run --time soon");
     EXPECT_EQ(bad.status, 2);
     EXPECT_NE(bad.err.find("--time = soon"), std::string::npos) << bad.err;

@@ -238,6 +238,17 @@ int main(int argc, char** argv) {
         return 2;
     }
     const char* against = host_only ? "each system stepped alone (host)" : "the CUDA back end";
+    if (!host_only) {
+        // What campaign run --gpu would plan on this machine (worker_plan.hpp).
+        std::string why;
+        for (const BatchDevice& d : batch_devices(why)) {
+            log << "device " << d.index << ": " << d.name << " (" << d.id << "), " << d.memory_bytes
+                << " bytes, " << d.multiprocessors << " multiprocessors × "
+                << d.threads_per_multiprocessor << " threads; default in flight "
+                << default_in_flight(d, 30) << " at N = 30, " << default_in_flight(d, 300)
+                << " at N = 300\n";
+        }
+    }
     log << "parity: the host back end against " << against << "\n";
     int failures = 0;
     for (const std::size_t count : {std::size_t{1}, std::size_t{7}, std::size_t{64}}) {

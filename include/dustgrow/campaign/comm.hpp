@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace dustgrow::campaign {
 
@@ -28,6 +29,8 @@ public:
     virtual std::optional<Message> poll(int source, int tag) = 0;
     /// Rank 0's bytes, on every rank.
     virtual std::string broadcast(const std::string& bytes) = 0;
+    /// Every rank's bytes, by rank, on rank 0 (empty elsewhere). Collective.
+    virtual std::vector<std::string> gather(const std::string& bytes) = 0;
 };
 
 /// A single process: rank 0 of 1.

@@ -33,8 +33,11 @@ struct LiveStatus {
         std::string label;
         std::uint64_t total = 0, done = 0, failed = 0, running = 0, pending = 0;
     };
+    /// One slot of a worker rank: it holds one task at a time (a rank of
+    /// campaign run --in-flight K or --gpu has K, numbered from 0).
     struct Worker {
         int rank = 0;
+        std::uint32_t slot = 0;
         bool busy = false;
         std::string task; ///< id, when busy
         std::string group;
@@ -75,9 +78,13 @@ struct CampaignRunOptions {
     double grace_s = 25.0;              ///< time the master waits for workers on a stop
     const std::atomic<bool>* stop_signal = nullptr;
     bool terminal = false; ///< a progress line instead of log lines
-    /// Tasks a process holds in flight at once (campaign run --in-flight; 1:
-    /// one after another). Above 1 their growths share one batched engine
-    /// (GrowthBatch; the manifest's engine must be batched) on `batch_backend`.
+    /// Tasks a worker holds in flight at once (campaign run --in-flight; 1:
+    /// one after another; 0: the default, 1 on the host and
+    /// default_in_flight() on a GPU). Above 1, or on the cuda back end, their
+    /// growths share one batched engine (GrowthBatch; the manifest's engine
+    /// must be batched). With the cuda back end (--gpu) the worker ranks that
+    /// get a GPU hold them there and the others run one at a time beside them
+    /// (campaign/worker_plan.hpp).
     std::uint32_t in_flight = 1;
     BatchBackend batch_backend = BatchBackend::host;
 };

@@ -4,15 +4,24 @@
 /// The batched engine's CUDA back end (src/cuda/batch_engine.cu), built only
 /// where CMake finds nvcc (DUSTGROW_HAVE_CUDA).
 
+#include "dustgrow/dem/batch_device.hpp"
 #include "dustgrow/dem/batch_engine.hpp"
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace dustgrow {
 
 /// Whether a usable CUDA device is present; otherwise `why` says what is missing.
 bool cuda_device_available(std::string& why);
+
+/// The CUDA devices this process sees (empty, with `why`, when none).
+std::vector<BatchDevice> cuda_devices(std::string& why);
+
+/// Makes device `index` (of cuda_devices()) this thread's device for every
+/// later launch; false, with CUDA's text in `why`, when it cannot.
+bool cuda_use_device(int index, std::string& why);
 
 /// Advances every system of `engine` by `steps` steps on the GPU: the batch is
 /// copied to the device, stepped there (one block of `threads_per_block`

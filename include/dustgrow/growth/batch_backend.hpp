@@ -4,8 +4,12 @@
 /// Where the batched engine's kernels run (growth/batch_collisions.hpp): how
 /// to run, not what to compute; both back ends give the same bits.
 
+#include "dustgrow/dem/batch_device.hpp"
+
+#include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace dustgrow {
 
@@ -16,5 +20,25 @@ BatchBackend parse_batch_backend(std::string_view text);
 /// Whether this dustgrow was built with the CUDA back end and a device is
 /// usable; otherwise `why` says what is missing.
 bool batch_backend_available(BatchBackend backend, std::string& why);
+
+/// The GPUs the cuda back end can use in this process; empty, with `why`,
+/// when there are none or this dustgrow was built without CUDA.
+std::vector<BatchDevice> batch_devices(std::string& why);
+/// Makes device `index` (BatchDevice::index) the one this thread's later
+/// cuda back end calls run on; throws Error naming the device and CUDA's text.
+void use_batch_device(int index);
+
+/// Threads per block of the cuda back end's collision kernel (one block per system).
+inline constexpr std::uint32_t batch_threads_per_block = 128;
+/// Device memory one system of `monomers` takes on the cuda back end (what
+/// its copy of the batch allocates: the per-monomer arrays, the 16-slot
+/// history tables, the per-system records), in bytes.
+std::uint64_t batch_device_bytes(std::uint32_t monomers);
+/// The tasks a GPU worker holds in flight unless told (campaign run --gpu):
+/// one wave of resident blocks (multiprocessors × their threads / threads per
+/// block, one block per system) — more only wait in line on the device —
+/// and never more systems of `monomers` (the campaign's largest N) than fill
+/// half the device's memory; at least 1, at most 100000.
+std::uint32_t default_in_flight(const BatchDevice& device, std::uint32_t monomers);
 
 } // namespace dustgrow

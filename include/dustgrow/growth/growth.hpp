@@ -213,7 +213,8 @@ public:
 
     /// Adds a growth; `state` and `control` must outlive run(). Throws
     /// InputError unless its physics.engine is batched. May be called while
-    /// run() runs (from on_finished): the growth joins the batch at once.
+    /// run() runs (from on_finished or between_rounds, never from a growth's
+    /// own callbacks): the growth joins the batch at once.
     void add(GrowthState& state, const GrowthControl& control);
 
     struct Outcome {
@@ -224,6 +225,10 @@ public:
     /// ended, while the others go on: where a worker reports a task and
     /// adds the next one.
     std::function<void(std::size_t k, const Outcome& outcome)> on_finished;
+    /// Called before each round of run() (one advance of every collision in
+    /// flight), outside every growth: where a worker takes the tasks that
+    /// arrived while the others went on.
+    std::function<void()> between_rounds;
     /// Advances every growth added until each is complete, stopped or has
     /// thrown; their outcomes in the order added. One growth's exception
     /// does not end the others.

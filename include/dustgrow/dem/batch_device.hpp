@@ -1,0 +1,22 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+/// A GPU the batched engine can run on (dem/batch_cuda.hpp lists them;
+/// growth/batch_backend.hpp hands them to the layers above): plain data, so
+/// that code built without CUDA can hold and test it.
+
+#include <cstdint>
+#include <string>
+
+namespace dustgrow {
+
+struct BatchDevice {
+    int index = 0;  ///< CUDA's ordinal in this process (after CUDA_VISIBLE_DEVICES)
+    std::string id; ///< "GPU-" and the 32 hex digits of its UUID: the same in every process
+    std::string name;
+    std::uint64_t memory_bytes = 0;
+    std::uint32_t multiprocessors = 0;
+    std::uint32_t threads_per_multiprocessor = 0;
+};
+
+} // namespace dustgrow
