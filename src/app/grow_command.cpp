@@ -389,7 +389,7 @@ CommandAction add_grow_command(CLI::App& app) {
                     "batched engine's own association of the force sums, on the CPU) or cuda "
                     "(the batched engine on the GPU: batched's results bit for bit; exit 2 "
                     "without a usable GPU). batched and cuda are one physics setting, part of "
-                    "the growth's identity; the final relaxation runs on the CPU loop")
+                    "the growth's identity; the final relaxation runs on the same engine")
         ->check(CLI::IsMember({"cpu", "batched", "cuda"}))
         ->capture_default_str();
     cmd->add_option("--settle-time-s", p.physics.settle_time_s,

@@ -18,6 +18,57 @@ BatchEngine::BatchEngine(std::uint32_t slots)
 }
 
 std::uint32_t BatchEngine::add(const ParticleState& p, PairCoefficients coefficients, double dt_s) {
+    const std::uint32_t s = append(p, coefficients, dt_s);
+    evaluate(s, BatchHistory::current_distance);
+    return s;
+}
+
+std::uint32_t BatchEngine::add_restored(const ParticleState& p, PairCoefficients coefficients,
+                                        double dt_s, const ContactList& history) {
+    const std::uint32_t s = append(p, coefficients, dt_s);
+    const std::uint32_t begin = offset_[s];
+    const std::size_t n = p.size();
+    for (const auto& [to, from] : {std::pair{&fx_, &p.fx},
+                                   {&fy_, &p.fy},
+                                   {&fz_, &p.fz},
+                                   {&tx_, &p.tx},
+                                   {&ty_, &p.ty},
+                                   {&tz_, &p.tz}}) {
+        if (from->size() != n) {
+            throw InputError("forces of a restored batch system", std::to_string(from->size()),
+                             std::to_string(n) + " (one per monomer)");
+        }
+        std::copy(from->begin(), from->end(), to->begin() + begin);
+    }
+    // Each monomer's partners in ascending order, as an evaluation writes
+    // them (the pair's distance is the same bits from either side).
+    std::vector<std::vector<std::pair<std::uint32_t, double>>> rows(n);
+    for (const Contact& c : history) {
+        if (c.a >= c.b || c.b >= n) {
+            throw InputError("contact of a restored batch system",
+                             std::to_string(c.a) + "-" + std::to_string(c.b),
+                             "pairs a < b of its " + std::to_string(n) + " monomers");
+        }
+        rows[c.a].emplace_back(begin + c.b, c.distance_cm);
+        rows[c.b].emplace_back(begin + c.a, c.distance_cm);
+    }
+    const std::uint32_t parity = static_cast<std::uint32_t>(evaluations_[s] & 1u);
+    for (std::size_t i = 0; i < n; ++i) {
+        std::sort(rows[i].begin(), rows[i].end());
+        if (rows[i].size() > slots_) {
+            overflow_[s] = 1u;
+        }
+        const std::size_t at = (begin + i) * std::size_t{slots_};
+        for (std::size_t k = 0; k < std::min<std::size_t>(rows[i].size(), slots_); ++k) {
+            partner_[parity][at + k] = rows[i][k].first;
+            distance_[parity][at + k] = rows[i][k].second;
+        }
+    }
+    return s;
+}
+
+std::uint32_t BatchEngine::append(const ParticleState& p, PairCoefficients coefficients,
+                                  double dt_s) {
     require_positive("dt_s", dt_s);
     const std::size_t n = p.size();
     if (n == 0) {
@@ -61,9 +112,7 @@ std::uint32_t BatchEngine::add(const ParticleState& p, PairCoefficients coeffici
     steps_.push_back(0);
     overflow_.push_back(0);
     offset_.push_back(static_cast<std::uint32_t>(x_.size()));
-    const std::uint32_t s = systems() - 1;
-    evaluate(s, BatchHistory::current_distance);
-    return s;
+    return systems() - 1;
 }
 
 void BatchEngine::keep_only(const std::vector<bool>& keep,

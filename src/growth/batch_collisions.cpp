@@ -93,23 +93,34 @@ BatchCollisions::BatchCollisions(BatchBackend backend, std::uint32_t slots)
     }
 }
 
-std::uint32_t BatchCollisions::add(const BatchCollisionSetup& setup, std::function<bool()> stop) {
+std::uint32_t
+BatchCollisions::add(const BatchCollisionSetup& setup, std::function<bool()> stop,
+                     std::function<void(const BatchCollisions&, std::uint32_t)> at_check) {
     const ParticleState& p = setup.particles;
-    if (p.size() < 2) {
+    if (p.size() < (setup.relaxation ? 1u : 2u)) {
         throw InputError("monomers of a batched collision", std::to_string(p.size()),
-                         "[2, 2^32) (a target and the projectile)");
+                         setup.relaxation ? "[1, 2^32)"
+                                          : "[2, 2^32) (a target and the projectile)");
     }
-    const std::uint32_t k = engine_.add(p, setup.coefficients, setup.dt_s);
+    if (setup.restore && !setup.relaxation) {
+        throw InputError("restore of a batched collision", "(a saved state)",
+                         "none: only a relaxation resumes from a saved step");
+    }
+    const std::uint32_t k =
+        setup.restore ? engine_.add_restored(p, setup.coefficients, setup.dt_s, *setup.restore)
+                      : engine_.add(p, setup.coefficients, setup.dt_s);
     const std::uint32_t begin = engine_.first_monomer(k);
     const auto [r_min, r_max] = p.radius_range();
     BatchCollisionState st;
     st.projectile = begin + static_cast<std::uint32_t>(p.size() - 1);
+    st.relaxation = setup.relaxation ? 1u : 0u;
+    st.step = setup.start_step;
     st.half_r_min_cm = 0.5 * r_min;
     st.settle_steps = setup.settle_steps;
     st.approach_steps = setup.approach_steps;
     st.miss_distance_cm = setup.miss_distance_cm;
     const SettleRule early_end(setup.physics, r_min, setup.dt_s);
-    st.early_end = early_end.enabled() ? 1u : 0u;
+    st.early_end = early_end.enabled() && !setup.relaxation ? 1u : 0u;
     st.energy_limit_erg = setup.physics.settle_energy_fraction * early_end.binding_energy_erg();
     st.min_contact_steps =
         static_cast<std::uint64_t>(std::ceil(setup.physics.min_contact_time_s / setup.dt_s));
@@ -123,7 +134,23 @@ std::uint32_t BatchCollisions::add(const BatchCollisionSetup& setup, std::functi
     }
     runs_.emplace_back();
     stop_.push_back(std::move(stop));
-    watch_.emplace_back(r_min, setup.physics, energy(k).lower_bound());
+    at_check_.push_back(std::move(at_check));
+    if (setup.energy) {
+        watch_.emplace_back(r_min, setup.physics, *setup.energy);
+    } else {
+        watch_.emplace_back(r_min, setup.physics, energy(k).lower_bound());
+    }
+    rounding_folded_.push_back(watch_.back().energy().rounding_work_erg);
+    relax_rule_.push_back(setup.relax_rule);
+    RelaxLimits limits;
+    if (setup.relaxation && setup.physics.settle_energy_fraction > 0.0) {
+        limits.enabled = true;
+        limits.energy_limit_erg =
+            setup.physics.settle_energy_fraction * contact_binding_energy_erg(setup.physics, r_min);
+        limits.stable_steps =
+            static_cast<std::uint64_t>(std::ceil(setup.physics.stable_time_s / setup.dt_s));
+    }
+    relax_limits_.push_back(limits);
     return k;
 }
 
@@ -160,12 +187,20 @@ BatchCollisions::keep_only(const std::vector<bool>& keep) {
         watch_[to] = watch_[k];
         runs_[to] = std::move(runs_[k]);
         stop_[to] = std::move(stop_[k]);
+        at_check_[to] = std::move(at_check_[k]);
+        rounding_folded_[to] = rounding_folded_[k];
+        relax_rule_[to] = relax_rule_[k];
+        relax_limits_[to] = relax_limits_[k];
         ++to;
     }
     state_.resize(to);
     watch_.erase(watch_.begin() + to, watch_.end());
     runs_.resize(to);
     stop_.resize(to);
+    at_check_.resize(to);
+    rounding_folded_.resize(to);
+    relax_rule_.resize(to);
+    relax_limits_.resize(to);
     return map;
 }
 
@@ -213,11 +248,47 @@ void BatchCollisions::run_kernels() {
 }
 
 double BatchCollisions::rounding_work(std::uint32_t k) const {
-    double total = 0.0;
+    double monomers = 0.0;
     for (std::uint32_t i = engine_.first_monomer(k); i < engine_.first_monomer(k + 1); ++i) {
-        total += rounding_work_[i];
+        monomers += rounding_work_[i];
     }
-    return total;
+    return rounding_folded_[k] + monomers;
+}
+
+void BatchCollisions::fold_rounding_work(std::uint32_t k) {
+    rounding_folded_[k] = rounding_work(k);
+    for (std::uint32_t i = engine_.first_monomer(k); i < engine_.first_monomer(k + 1); ++i) {
+        rounding_work_[i] = 0.0;
+    }
+}
+
+bool BatchCollisions::relaxation_settled(std::uint32_t k) {
+    const RelaxLimits& limits = relax_limits_[k];
+    if (!limits.enabled) {
+        return false;
+    }
+    // relax()'s rule on the CPU path, at the same steps (every 1024).
+    BatchRelaxRule& rule = relax_rule_[k];
+    const std::uint64_t step = state_[k].step;
+    const std::uint64_t signature = contact_graph_signature(engine_.contacts(k));
+    if (rule.stable_since_step == 0 || signature != rule.graph_signature) {
+        rule.graph_signature = signature;
+        rule.stable_since_step = step;
+        return false;
+    }
+    return step - rule.stable_since_step >= limits.stable_steps &&
+           internal_kinetic_energy_erg(engine_.particles(k)) < limits.energy_limit_erg;
+}
+
+BatchCollisionRun BatchCollisions::snapshot(std::uint32_t k) const {
+    BatchCollisionRun run = runs_[k];
+    run.steps = state_[k].step;
+    run.particles = engine_.particles(k);
+    run.contacts = engine_.contacts(k);
+    run.energy = watch_[k].energy();
+    run.energy.rounding_work_erg = rounding_work(k);
+    run.relax_rule = relax_rule_[k];
+    return run;
 }
 
 EnergyBreakdown BatchCollisions::energy(std::uint32_t k) const {
@@ -282,6 +353,7 @@ void BatchCollisions::judge(std::uint32_t k) {
     }
     if (st.energy_due != 0u) {
         st.energy_due = 0u;
+        fold_rounding_work(k);
         watch_[k].set_rounding_work(rounding_work(k));
         if (std::string failure = watch_[k].check_energy(energy(k)); !failure.empty()) {
             run.end = BatchRunEnd::failed;
@@ -289,7 +361,18 @@ void BatchCollisions::judge(std::uint32_t k) {
             run.steps = st.step;
             return;
         }
+        if (st.relaxation != 0u && st.outcome == batch_running) {
+            if (relaxation_settled(k)) {
+                run.settled_early = true;
+                st.outcome = batch_settled;
+            } else if (at_check_[k]) {
+                at_check_[k](*this, k);
+            }
+        }
         if (st.outcome == batch_running && stop_[k] && stop_[k]()) {
+            if (st.relaxation != 0u) {
+                run = snapshot(k); // where it resumes
+            }
             run.end = BatchRunEnd::stopped;
             run.steps = st.step;
             return;
@@ -327,6 +410,8 @@ void BatchCollisions::finish(std::uint32_t k) {
     run.end = BatchRunEnd::settled;
     run.first_contact_step = st.first_contact_step;
     run.contact_travel_cm = st.contact_travel_cm;
+    run.energy = watch.energy();
+    run.relax_rule = relax_rule_[k];
     run.energy_change_erg = watch.energy_change();
     run.energy_rise_erg = watch.energy().largest_rise_erg;
     run.energy_window_rise_erg = watch.energy().largest_window_rise_erg;

@@ -59,6 +59,12 @@ FailureWatch::FailureWatch(double r_min_cm, const PhysicsParameters& physics, do
     energy_.last_erg = start_erg;
 }
 
+FailureWatch::FailureWatch(double r_min_cm, const PhysicsParameters& physics,
+                           const EnergyWatch& resume)
+    : r_min_(r_min_cm)
+    , binding_tolerance_erg_(1e-3 * contact_binding_energy_erg(physics, r_min_))
+    , energy_(resume) {}
+
 std::string FailureWatch::check_energy(const System& system) {
     return check_energy(system.energy());
 }

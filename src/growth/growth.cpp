@@ -133,6 +133,19 @@ struct CollisionRun : BatchCollisionRun {
     double rigid_time_s = 0.0;     ///< and the simulated time they covered
 };
 
+/// A run on the batched engine that a growth awaits in a GrowthBatch's
+/// shared batch (a placed collision's, or a final relaxation's): the batch's
+/// driver advances the batch and asks each run whether it has ended.
+class BatchedRun {
+public:
+    virtual ~BatchedRun() = default;
+    /// Takes at most max_steps steps (none in a shared batch); true once the run has ended.
+    virtual bool advance(std::uint64_t max_steps) = 0;
+    virtual std::uint32_t batch_index() const = 0;
+    /// After BatchCollisions::keep_only(): the run's new index there.
+    virtual void renumber(const std::vector<std::optional<std::uint32_t>>& map) = 0;
+};
+
 /// One placed collision's integration as a resumable state machine: the
 /// approach (not counted; with the rigid approach on, its far part on the far
 /// field's step, done when the integration is set up), then settle_time_s
@@ -140,7 +153,7 @@ struct CollisionRun : BatchCollisionRun {
 /// steps and says whether the run has ended, so that an engine can hold many
 /// collisions in flight; however the steps are split, the run is the same, bit
 /// for bit (GrowthControl::advance_steps; tested).
-class CollisionIntegration {
+class CollisionIntegration final : public BatchedRun {
 public:
     /// `shared`: with physics.engine = batched, the batch the run joins (an
     /// engine with many growths in flight advances it); nullptr: a batch of
@@ -154,15 +167,14 @@ public:
     /// Takes at most max_steps steps; true once the run has ended (result()).
     /// In a shared batch it takes none (the batch's owner advances it) and
     /// says whether the run has ended there.
-    bool advance(std::uint64_t max_steps);
+    bool advance(std::uint64_t max_steps) override;
     CollisionRun& result() { return run_; }
     /// Whether the run is in a batch another owner advances.
     bool in_shared_batch() const { return batch_ != nullptr && !own_batch_; }
-    /// After BatchCollisions::keep_only(): the run's new index there.
-    void renumber(const std::vector<std::optional<std::uint32_t>>& map) {
+    void renumber(const std::vector<std::optional<std::uint32_t>>& map) override {
         batch_index_ = *map.at(batch_index_);
     }
-    std::uint32_t batch_index() const { return batch_index_; }
+    std::uint32_t batch_index() const override { return batch_index_; }
 
 private:
     /// Ends the run after its last step: the end checks and the state.
@@ -243,9 +255,15 @@ CollisionIntegration::CollisionIntegration(std::uint32_t index, ParticleState pa
             shared = &*own_batch_;
         }
         batch_ = shared;
-        batch_index_ = batch_->add({std::move(particles), coefficients, dt, physics,
-                                    miss_distance_cm, settle_steps_, approach_steps_},
-                                   [&control] { return stop_requested(control); });
+        BatchCollisionSetup setup;
+        setup.particles = std::move(particles);
+        setup.coefficients = coefficients;
+        setup.dt_s = dt;
+        setup.physics = physics;
+        setup.miss_distance_cm = miss_distance_cm;
+        setup.settle_steps = settle_steps_;
+        setup.approach_steps = approach_steps_;
+        batch_index_ = batch_->add(setup, [&control] { return stop_requested(control); });
         return;
     }
     system_.emplace(std::move(particles), coefficients, dt, control.force_loop, history);
@@ -354,7 +372,7 @@ void CollisionIntegration::finish() {
 /// A placed collision's run that a growth awaits (GrowthBatch's in-flight
 /// runs, or none).
 struct PendingRun {
-    CollisionIntegration* integration;
+    BatchedRun* integration;
     std::coroutine_handle<> waiting;
 };
 
@@ -405,6 +423,110 @@ CollisionRunAwaitable run_collision(std::uint32_t index, ParticleState particles
                                                    shared == nullptr ? nullptr : &shared->batch),
             shared, chunk};
 }
+
+/// The final relaxation's run on the batched engine (relax_task()), from its
+/// start or from the saved step of `state`, in its own batch or a shared one.
+/// At its energy checks it takes the relaxation's checkpoints and progress
+/// reports into `state` (as relax() does at its blocks' ends).
+class RelaxIntegration final : public BatchedRun {
+public:
+    RelaxIntegration(GrowthState& state, const GrowthControl& control,
+                     const PairCoefficients& coefficients, double dt, BatchCollisions* shared)
+        : state_(state)
+        , control_(control) {
+        if (shared == nullptr) {
+            own_batch_.emplace(control.batch_backend);
+            shared = &*own_batch_;
+        }
+        batch_ = shared;
+        BatchCollisionSetup setup;
+        setup.particles = state.particles;
+        setup.coefficients = coefficients;
+        setup.dt_s = dt;
+        setup.physics = state.parameters.physics;
+        setup.settle_steps = state.relax_steps_total;
+        setup.relaxation = true;
+        if (state.relax_steps_done > 0) {
+            setup.start_step = state.relax_steps_done;
+            setup.restore = state.contacts;
+            setup.energy = state.relax_energy;
+            setup.relax_rule = {state.relax_graph_signature, state.relax_stable_since_step};
+        }
+        batch_index_ = batch_->add(
+            setup, [&control] { return stop_requested(control); },
+            [this](const BatchCollisions& batch, std::uint32_t k) { at_check(batch, k); });
+    }
+    bool advance(std::uint64_t max_steps) override {
+        if (own_batch_) {
+            own_batch_->advance(max_steps);
+        }
+        if (!batch_->ended(batch_index_)) {
+            return false;
+        }
+        run_ = std::move(batch_->run(batch_index_));
+        return true;
+    }
+    std::uint32_t batch_index() const override { return batch_index_; }
+    void renumber(const std::vector<std::optional<std::uint32_t>>& map) override {
+        batch_index_ = *map.at(batch_index_);
+    }
+    bool in_shared_batch() const { return !own_batch_; }
+    BatchCollisionRun& result() { return run_; }
+
+    /// The run's state into the growth's (relax()'s save()).
+    static void save(GrowthState& state, const BatchCollisionRun& run) {
+        state.particles = run.particles;
+        state.contacts = run.contacts;
+        state.relax_steps_done = run.steps;
+        state.relax_energy = run.energy;
+        state.relax_graph_signature = run.relax_rule.graph_signature;
+        state.relax_stable_since_step = run.relax_rule.stable_since_step;
+    }
+
+private:
+    void at_check(const BatchCollisions& batch, std::uint32_t k) {
+        if (control_.checkpoint &&
+            seconds_since(last_checkpoint_) >= control_.relax_checkpoint_interval_s) {
+            save(state_, batch.snapshot(k));
+            control_.checkpoint(state_);
+            last_checkpoint_ = Clock::now();
+        }
+        if (control_.on_relax_progress && seconds_since(last_progress_) >= 1.0) {
+            state_.relax_steps_done = batch.state(k).step;
+            control_.on_relax_progress(state_);
+            last_progress_ = Clock::now();
+        }
+    }
+
+    GrowthState& state_;
+    const GrowthControl& control_;
+    std::optional<BatchCollisions> own_batch_;
+    BatchCollisions* batch_ = nullptr;
+    std::uint32_t batch_index_ = 0;
+    BatchCollisionRun run_;
+    Clock::time_point last_checkpoint_ = Clock::now();
+    Clock::time_point last_progress_ = Clock::now();
+};
+
+/// Awaiting it runs the relaxation to its end (CollisionRunAwaitable's way).
+struct RelaxRunAwaitable {
+    std::unique_ptr<RelaxIntegration> integration;
+    SharedBatch* shared;
+    std::uint64_t chunk;
+
+    bool await_ready() {
+        if (!integration->in_shared_batch()) {
+            while (!integration->advance(chunk)) {
+            }
+            return true;
+        }
+        return integration->advance(0);
+    }
+    void await_suspend(std::coroutine_handle<> growth) {
+        shared->pending.push_back({integration.get(), growth});
+    }
+    BatchCollisionRun await_resume() { return std::move(integration->result()); }
+};
 
 /// One collision of §6.2: gives false if asked to stop before it finished
 /// (the state is then unchanged).
@@ -725,6 +847,81 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
     }
 }
 
+/// The final relaxation: relax() on the CPU engine; on the batched engine the
+/// same protocol (velocities zeroed at its start, dt halved from its start
+/// after a numerical failure, at most 3 times; its early end rule, its
+/// checkpoints and stops at the energy checks, every 1024 steps) with the
+/// steps on the engine, alone or in flight with other growths.
+detail::Task<GrowthStatus> relax_task(GrowthState& state, const GrowthControl& control,
+                                      SharedBatch* shared) {
+    const PhysicsParameters& physics = state.parameters.physics;
+    if (physics.engine != Engine::batched) {
+        co_return relax(state, control);
+    }
+    if (state.relax_steps_done == 0 && state.relax_dt_retries == 0) {
+        for (std::size_t i = 0; i < state.particles.size(); ++i) {
+            state.particles.set_velocity(i, {});
+            state.particles.set_spin(i, {});
+        }
+        state.relax_start_particles = state.particles;
+        state.relax_start_contacts = state.contacts;
+    }
+    while (true) {
+        const StiffnessAndStep springs = relaxation_springs(state);
+        const double dt = springs.dt_s / std::ldexp(1.0, static_cast<int>(state.relax_dt_retries));
+        state.relax_steps_total =
+            steps_within_bound("the final relaxation", physics.relax_time_s, dt, control.max_steps);
+        if (state.relax_steps_done == 0 && control.on_event) {
+            control.on_event(0, "dt " + format_exact(dt) +
+                                    " s: " + std::to_string(state.relax_steps_total) + " steps");
+        }
+        const auto start = Clock::now();
+        const std::uint64_t chunk = control.advance_steps == 0
+                                        ? std::numeric_limits<std::uint64_t>::max()
+                                        : control.advance_steps;
+        // A named awaitable: a braced temporary holding a unique_ptr in the
+        // co_await expression is destroyed twice by g++ 12.
+        RelaxRunAwaitable relaxation{
+            std::make_unique<RelaxIntegration>(state, control, pair_coefficients(physics, springs),
+                                               dt, shared == nullptr ? nullptr : &shared->batch),
+            shared, chunk};
+        BatchCollisionRun run = co_await relaxation;
+        state.relax_wall_s += seconds_since(start);
+        if (run.end == RunEnd::stopped) {
+            RelaxIntegration::save(state, run);
+            if (control.checkpoint) {
+                control.checkpoint(state);
+            }
+            co_return GrowthStatus::stopped;
+        }
+        if (run.end == RunEnd::settled) {
+            RelaxIntegration::save(state, run);
+            if (run.settled_early) {
+                state.relax_steps_total = run.steps;
+            }
+            co_return GrowthStatus::complete;
+        }
+        // Failed: "step N: what" or "end: what" — the message names the step apart.
+        const std::size_t colon = run.failure.find(": ");
+        const std::string failure =
+            colon == std::string::npos ? run.failure : run.failure.substr(colon + 2);
+        if (state.relax_dt_retries == 3) {
+            throw NumericalError("numerical failure in the final relaxation at step " +
+                                 std::to_string(run.steps) + " after 3 halvings of dt: " + failure);
+        }
+        ++state.relax_dt_retries;
+        state.relax_retried_steps += run.steps;
+        if (control.on_retry) {
+            control.on_retry(0, state.relax_dt_retries, run.steps, failure);
+        }
+        state.relax_stable_since_step = 0;
+        state.relax_graph_signature = 0;
+        state.particles = state.relax_start_particles;
+        state.contacts = state.relax_start_contacts;
+        state.relax_steps_done = 0;
+    }
+}
+
 } // namespace
 
 GrowthState restart_at_frame(const GrowthState& stored, std::uint32_t collision,
@@ -868,7 +1065,7 @@ detail::Task<GrowthStatus> grow_task(GrowthState& state, const GrowthControl& co
         }
     }
     if (state.phase == GrowthPhase::relaxing) {
-        if (relax(state, control) == GrowthStatus::stopped) {
+        if (co_await relax_task(state, control, shared) == GrowthStatus::stopped) {
             co_return GrowthStatus::stopped;
         }
         centre(state.particles);

@@ -411,14 +411,26 @@ TEST(Growth, AStopIsHeardBetweenPlacementsThatAllMiss) {
     }
 }
 
+void resume_after_a_stop(Profile profile, Engine engine);
+
 // Stopped after K collisions, saved, read back and continued: bit-identical
 // to the uninterrupted growth. The same for a stop during the relaxation.
+// On both engines (the batched one relaxes on the engine too, resumed from
+// the saved step: its history table rebuilt from the saved contacts).
 TEST_P(GrowthProfiles, ResumeAfterAStopIsBitIdentical) {
-    const std::string dir =
-        testing::fresh_directory("resume-" + std::string(to_string(GetParam())));
+    for (const Engine engine : {Engine::cpu, Engine::batched}) {
+        SCOPED_TRACE(std::string("engine ") + std::string(to_string(engine)));
+        resume_after_a_stop(GetParam(), engine);
+    }
+}
+
+void resume_after_a_stop(Profile profile, Engine engine) {
+    const std::string dir = testing::fresh_directory("resume-" + std::string(to_string(profile)) +
+                                                     "-" + std::string(to_string(engine)));
     GrowthParameters p = quick(GrowthMethod::collision, RadiusDistribution::lognormal, 3.0, 10, 7);
     p.physics.relax_time_s = 1e-4;
-    apply_profile(p.physics, GetParam());
+    apply_profile(p.physics, profile);
+    p.physics.engine = engine;
     const GrowthState reference = grow(p);
 
     GrowthState state = start_growth(p);
@@ -566,6 +578,77 @@ TEST(Growth, NumericalFailuresAreRetriedThenNamed) {
     const GrowthState saved = read_growth_file(dir + "/f.h5");
     EXPECT_TRUE(all_finite(saved.particles));
     EXPECT_EQ(saved.collisions.size(), 0u);
+}
+
+// The final relaxation on the batched engine (its own force association)
+// against the CPU engine's, from the same sticking aggregate (no collision
+// before it): a stable one ends with the same contacts and positions within
+// 1e-6 r0 (5e-8 r0 measured: the relaxation damps the round-off apart); an
+// unstable one (dt × 16) fails at the same steps with the same E_low rise
+// (to 1e-9 relative), is retried with dt halved 3 times and then named.
+TEST(Growth, BatchedEngineRelaxesAsTheCpuEngineToRoundOff) {
+    GrowthParameters p = quick(GrowthMethod::sticking, RadiusDistribution::constant, 3.0, 6, 3);
+    GrowthParameters batched = p;
+    batched.physics.engine = Engine::batched;
+    const GrowthState cpu = grow(p);
+    const GrowthState engine = grow(batched);
+    ASSERT_EQ(cpu.particles.size(), engine.particles.size());
+    EXPECT_EQ(cpu.relax_steps_done, engine.relax_steps_done);
+    EXPECT_GT(engine.relax_steps_done, 0u);
+    double largest = 0.0;
+    for (std::size_t i = 0; i < cpu.particles.size(); ++i) {
+        largest = std::max(largest, norm(cpu.particles.position(i) - engine.particles.position(i)));
+    }
+    EXPECT_LT(largest, 1e-6 * p.physics.radius_cm);
+    // Not the CPU loop's bits: the engine ran it (sticking has no collision
+    // before the relaxation, so nothing else could differ).
+    EXPECT_GT(largest, 0.0);
+    ASSERT_EQ(cpu.contacts.size(), engine.contacts.size());
+    for (std::size_t k = 0; k < cpu.contacts.size(); ++k) {
+        EXPECT_EQ(cpu.contacts[k].a, engine.contacts[k].a);
+        EXPECT_EQ(cpu.contacts[k].b, engine.contacts[k].b);
+    }
+
+    struct Retries {
+        std::vector<std::uint64_t> steps;
+        std::vector<double> rise_erg;
+        std::string error;
+    };
+    const auto unstable = [](GrowthParameters q) {
+        q.physics.dt_factor = 16.0;
+        Retries r;
+        GrowthControl control;
+        control.on_retry = [&](std::uint32_t index, std::uint32_t halvings, std::uint64_t steps,
+                               const std::string& failure) {
+            EXPECT_EQ(index, 0u); // the relaxation
+            EXPECT_EQ(halvings, r.steps.size() + 1);
+            r.steps.push_back(steps);
+            const std::size_t at = failure.find("E_low rose ");
+            r.rise_erg.push_back(at == std::string::npos ? 0.0
+                                                         : std::stod(failure.substr(at + 11)));
+        };
+        GrowthState state = start_growth(q);
+        try {
+            continue_growth(state, control);
+        } catch (const NumericalError& e) {
+            r.error = e.what();
+        }
+        return r;
+    };
+    const Retries a = unstable(p);
+    const Retries b = unstable(batched);
+    ASSERT_EQ(a.steps.size(), 3u);
+    EXPECT_EQ(a.steps, b.steps);
+    ASSERT_EQ(b.rise_erg.size(), 3u);
+    EXPECT_GT(a.rise_erg[0], 0.0);
+    EXPECT_NEAR(b.rise_erg[0], a.rise_erg[0], 1e-9 * a.rise_erg[0]);
+    for (const std::string& error : {a.error, b.error}) {
+        EXPECT_NE(error.find("numerical failure in the final relaxation at step"),
+                  std::string::npos)
+            << error;
+        EXPECT_NE(error.find("after 3 halvings of dt: "), std::string::npos) << error;
+        EXPECT_EQ(error.find(": step "), std::string::npos) << error; // the step named once
+    }
 }
 
 /// Starts `dustgrow ARGS` in the background and returns its process id.

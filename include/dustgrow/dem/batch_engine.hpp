@@ -38,6 +38,13 @@ public:
     /// from its current distance, as System does before its first step);
     /// returns its index. `coefficients.time_step_s` is set to dt_s.
     std::uint32_t add(const ParticleState& particles, PairCoefficients coefficients, double dt_s);
+    /// Adds a system as it stood after a force evaluation: its forces and
+    /// torques are those in `particles`, and `history` (the pairs in contact
+    /// at that evaluation, sorted, with their distances: contacts() of the
+    /// system then) is the table the next evaluation reads. No evaluation;
+    /// the system steps on as it would have (System::restore()).
+    std::uint32_t add_restored(const ParticleState& particles, PairCoefficients coefficients,
+                               double dt_s, const ContactList& history);
 
     std::uint32_t systems() const noexcept {
         return static_cast<std::uint32_t>(offset_.size() - 1);
@@ -82,6 +89,9 @@ public:
     }
 
 private:
+    /// add() and add_restored() without the first evaluation.
+    std::uint32_t append(const ParticleState& particles, PairCoefficients coefficients,
+                         double dt_s);
     void evaluate(std::uint32_t s, BatchHistory history);
     /// Throws InputError unless s names a system.
     void require_system(std::uint32_t s) const;

@@ -30,15 +30,33 @@
 
 namespace dustgrow {
 
-/// One placed collision: the system (the projectile last) and its limits.
+/// The early end rule of a final relaxation (relax() in growth.cpp): the
+/// contact graph's signature at the last energy check and the step since
+/// which it has not changed (0: not yet sampled).
+struct BatchRelaxRule {
+    std::uint64_t graph_signature = 0;
+    std::uint64_t stable_since_step = 0;
+};
+
+/// One placed collision: the system (the projectile last) and its limits;
+/// or, with `relaxation`, a final relaxation (§7) of settle_steps steps.
 struct BatchCollisionSetup {
     ParticleState particles;
     PairCoefficients coefficients; ///< exact_index: the projectile (never culled)
     double dt_s = 0.0;
     PhysicsParameters physics; ///< the energy rule's scale and the early end rule
     double miss_distance_cm = 0.0;
-    std::uint64_t settle_steps = 0;
+    std::uint64_t settle_steps = 0; ///< a relaxation: the step at which it ends
     std::uint64_t approach_steps = 0;
+    bool relaxation = false;
+    /// Resuming a relaxation: the steps it had taken, the pairs in contact at
+    /// its last force evaluation (the particles then carry that evaluation's
+    /// forces), the energy rule's state and the early end rule's, as a
+    /// snapshot() gave them. Without `restore` the run starts afresh.
+    std::uint64_t start_step = 0;
+    std::optional<ContactList> restore;
+    std::optional<EnergyWatch> energy;
+    BatchRelaxRule relax_rule;
 };
 
 enum class BatchRunEnd { running, settled, missed, failed, stopped };
@@ -59,6 +77,11 @@ struct BatchCollisionRun {
     /// engine keeps neither the loading flag nor |F_el|).
     ParticleState particles;
     ContactList contacts;
+    /// The energy rule's state at the end (a relaxation's checkpoint), and
+    /// its early end rule's; whether that rule ended it.
+    EnergyWatch energy;
+    BatchRelaxRule relax_rule;
+    bool settled_early = false;
 };
 
 class BatchCollisions {
@@ -69,7 +92,12 @@ public:
     /// from its current distance, as System::prepare()); returns its index.
     /// `stop` is asked at each of its energy checks (every 1024 steps) while
     /// it runs; when it answers true, the collision ends `stopped`.
-    std::uint32_t add(const BatchCollisionSetup& setup, std::function<bool()> stop = {});
+    /// A relaxation's `at_check` is called at each of its energy checks that
+    /// passed (with this batch and its current index), before `stop`: where
+    /// its owner takes a checkpoint (snapshot()). A relaxation that stops
+    /// ends with its snapshot in its run (particles, contacts, energy, rule).
+    std::uint32_t add(const BatchCollisionSetup& setup, std::function<bool()> stop = {},
+                      std::function<void(const BatchCollisions&, std::uint32_t)> at_check = {});
     std::uint32_t size() const { return engine_.systems(); }
     /// Collisions still running.
     std::uint32_t running() const;
@@ -90,6 +118,9 @@ public:
     std::uint64_t steps(std::uint32_t k) const { return state_[k].step; }
     /// The engine's kernel state of collision k (for tests and diagnostics).
     const BatchCollisionState& state(std::uint32_t k) const { return state_[k]; }
+    /// Run k as it stands at an energy check (in at_check): its particles
+    /// with their forces, its contacts, steps, energy rule and relaxation rule.
+    BatchCollisionRun snapshot(std::uint32_t k) const;
 
 private:
     BatchCollisionView collision_view();
@@ -98,7 +129,13 @@ private:
     /// The host's part after the kernels: failures, energy checks, stops, ends.
     void judge(std::uint32_t k);
     void finish(std::uint32_t k);
+    /// W of run k: what earlier energy checks added up, plus the monomers' since.
     double rounding_work(std::uint32_t k) const;
+    /// At an energy check: the monomers' W into the run's, theirs restarted
+    /// (so a relaxation resumed at a check adds up as an uninterrupted one).
+    void fold_rounding_work(std::uint32_t k);
+    /// A relaxation's early end rule at an energy check: whether it has settled.
+    bool relaxation_settled(std::uint32_t k);
     EnergyBreakdown energy(std::uint32_t k) const;
 
     BatchBackend backend_;
@@ -109,6 +146,16 @@ private:
     std::vector<FailureWatch> watch_;
     std::vector<BatchCollisionRun> runs_;
     std::vector<std::function<bool()>> stop_;
+    std::vector<std::function<void(const BatchCollisions&, std::uint32_t)>> at_check_;
+    std::vector<double> rounding_folded_; ///< per run: W of its earlier energy checks
+    /// Per run, a relaxation's: the early end rule's state, and its settings.
+    std::vector<BatchRelaxRule> relax_rule_;
+    struct RelaxLimits {
+        bool enabled = false;
+        double energy_limit_erg = 0.0;
+        std::uint64_t stable_steps = 0;
+    };
+    std::vector<RelaxLimits> relax_limits_;
 };
 
 /// The CUDA back end's part (src/cuda/batch_engine.cu, built with nvcc):

@@ -20,15 +20,19 @@
 ///      than the miss distance from the target's centre of mass, or the
 ///      approach's time used up).
 /// Stop requests are the host's, at the energy checks (every 1024 steps), as
-/// on the CPU path.
+/// on the CPU path. A final relaxation (BatchCollisionState::relaxation)
+/// runs checks 1–3 to its step count; its early end rule (relax() in
+/// growth.cpp: the contact graph unchanged and the internal kinetic energy
+/// small, sampled every 1024 steps) is the host's at the energy checks.
 ///
 /// What the batched association changes against the CPU path (besides its
 /// forces, batch_kernel.hpp): W, the energy the integration's rounding
-/// created (failure_watch.hpp), is added up per monomer over the steps and
-/// summed over monomers at each energy check (the CPU path sums over monomers
-/// each step); the contact graph's change (the early end rule) is seen per
-/// monomer, as a change of its partners between two evaluations, instead of
-/// as a change of the list's hash.
+/// created (failure_watch.hpp), is added up per monomer over the steps and,
+/// at each energy check, summed over monomers into the run's total, the
+/// monomers' sums restarting (so a relaxation resumed at a check adds up as
+/// an uninterrupted one; the CPU path sums over monomers each step); the contact graph's change
+/// (the early end rule) is seen per monomer, as a change of its partners between two evaluations,
+/// instead of as a change of the list's hash.
 
 #include "dustgrow/core/host_device.hpp"
 #include "dustgrow/core/vec3.hpp"
@@ -63,6 +67,10 @@ struct BatchCollisionState {
     double energy_limit_erg = 0.0;
     std::uint64_t min_contact_steps = 0;
     std::uint64_t stable_steps = 0;
+    /// A final relaxation (§7) rather than a collision: no projectile; it
+    /// runs until step reaches settle_steps (checks 1–3 only; its early end
+    /// rule is the host's, at the energy checks).
+    std::uint32_t relaxation = 0;
     // State.
     std::uint64_t step = 0;  ///< steps taken
     std::uint64_t limit = 0; ///< the host's: pause once step reaches it
@@ -214,6 +222,12 @@ DUSTGROW_HD inline void batch_collision_events(const BatchView& v, const BatchCo
     }
     if (step % batch_energy_check_every == 0) {
         st.energy_due = 1u;
+    }
+    if (st.relaxation != 0u) {
+        if (step >= st.settle_steps) {
+            st.outcome = batch_settled;
+        }
+        return;
     }
     const std::uint32_t p = st.projectile;
     const bool projectile_touches =

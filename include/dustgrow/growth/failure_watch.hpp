@@ -69,6 +69,8 @@ public:
     /// The same for a run that is not a System (the batched engine): its
     /// smallest radius and its E_low at launch.
     FailureWatch(double r_min_cm, const PhysicsParameters& physics, double start_erg);
+    /// And one that continues a saved run's watch.
+    FailureWatch(double r_min_cm, const PhysicsParameters& physics, const EnergyWatch& resume);
 
     /// Call after every step: empty while all is well, else what went wrong.
     std::string check(const System& system);

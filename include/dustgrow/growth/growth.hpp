@@ -202,7 +202,7 @@ GrowthStatus continue_growth(GrowthState& state, const GrowthControl& control);
 /// once; ended runs leave it. A growth's result does not depend on which
 /// growths share the batch, on their number, on `advance_steps` or on the
 /// back end, bit for bit: each collision's run is the run alone. The final
-/// relaxations run on the CPU loop, one at a time, as continue_growth's do.
+/// relaxations are runs of the batch too, in flight beside the collisions.
 class GrowthBatch {
 public:
     explicit GrowthBatch(BatchBackend backend = BatchBackend::host,

@@ -69,8 +69,8 @@ struct PhysicsParameters {
     /// force loop's (`cpu`, the default) or the batched engine's (`batched`,
     /// dem/batch_kernel.hpp; on the host or on a GPU, the same bits). Their
     /// forces agree to round-off, not bit for bit, so the engine is part of a
-    /// run's identity (not of its draws). The final relaxation runs on the CPU
-    /// loop with either.
+    /// run's identity (not of its draws). The final relaxation runs on the
+    /// same engine as the collisions.
     Engine engine = Engine::cpu;
     /// The model revision the parameters belong to (current_model_revision
     /// for everything this code runs; files of older code read back with theirs).
