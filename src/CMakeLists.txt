@@ -43,6 +43,10 @@ add_library(dustgrow_growth STATIC
     growth/batch_collisions.cpp
     growth/growth.cpp)
 target_link_libraries(dustgrow_growth PUBLIC dustgrow_dem PRIVATE Eigen3::Eigen)
+if(DUSTGROW_HAVE_OPENMP)
+    # The batched engine's energy checks, one system per thread.
+    target_link_libraries(dustgrow_growth PRIVATE OpenMP::OpenMP_CXX)
+endif()
 
 # Metrics depend on core only (plus Eigen, Qhull and CGAL's header-only
 # Min_sphere_of_spheres_d, each confined to its translation unit).

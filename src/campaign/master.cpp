@@ -508,6 +508,7 @@ void Master::run_inline_batched() {
     const WorkerPlan& plan = plans_.at(0);
     take_device(plan, 0);
     GrowthBatch batch(plan.backend);
+    batch.set_threads(options_.threads);
     std::vector<std::unique_ptr<Slot>> slots; // by the batch's growth index
     std::vector<std::uint32_t> free_keys;
     for (std::uint32_t key = plan.slots; key-- > 0;) {

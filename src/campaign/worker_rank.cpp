@@ -144,6 +144,7 @@ public:
             std::unique_ptr<TaskExecution> execution;
         };
         GrowthBatch batch(plan_.backend);
+        batch.set_threads(options_.threads);
         std::vector<std::unique_ptr<Slot>> running; // by the batch's growth index in this run()
         std::optional<bool> exit_stopped;           // set by tag_exit
         const auto handle = [&](const Message& m) {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "dustgrow/growth/batch_collisions.hpp"
 
+#include "dustgrow/config.hpp"
 #include "dustgrow/core/error.hpp"
 #include "dustgrow/dem/system.hpp"
 #include "dustgrow/growth/settling.hpp"
@@ -14,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <string>
 
@@ -311,10 +313,48 @@ void BatchCollisions::advance(std::uint64_t max_steps) {
             break;
         }
         run_kernels();
+        compute_energies();
         for (std::uint32_t k = 0; k < size(); ++k) {
             if (!ended(k)) {
                 judge(k);
             }
+        }
+    }
+}
+
+void BatchCollisions::set_threads(int threads) {
+    if (threads < 1) {
+        throw InputError("threads of a collision batch", std::to_string(threads), "[1, inf)");
+    }
+    threads_ = threads;
+}
+
+void BatchCollisions::compute_energies() {
+    std::vector<std::uint32_t> due;
+    for (std::uint32_t k = 0; k < size(); ++k) {
+        const BatchCollisionState& st = state_[k];
+        if (!ended(k) && (st.outcome == batch_running || st.outcome == batch_settled) &&
+            (st.energy_due != 0u || st.outcome == batch_settled)) {
+            due.push_back(k);
+        }
+    }
+    energy_now_.resize(size());
+    std::vector<std::exception_ptr> errors(due.size());
+    const auto count = static_cast<std::ptrdiff_t>(due.size());
+#if DUSTGROW_HAVE_OPENMP
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_) if (threads_ > 1 && count > 1)
+#endif
+    for (std::ptrdiff_t d = 0; d < count; ++d) {
+        try {
+            energy_now_[due[static_cast<std::size_t>(d)]] =
+                energy(due[static_cast<std::size_t>(d)]);
+        } catch (...) {
+            errors[static_cast<std::size_t>(d)] = std::current_exception();
+        }
+    }
+    for (const std::exception_ptr& e : errors) {
+        if (e) {
+            std::rethrow_exception(e);
         }
     }
 }
@@ -355,7 +395,7 @@ void BatchCollisions::judge(std::uint32_t k) {
         st.energy_due = 0u;
         fold_rounding_work(k);
         watch_[k].set_rounding_work(rounding_work(k));
-        if (std::string failure = watch_[k].check_energy(energy(k)); !failure.empty()) {
+        if (std::string failure = watch_[k].check_energy(energy_now_[k]); !failure.empty()) {
             run.end = BatchRunEnd::failed;
             run.failure = at + failure;
             run.steps = st.step;
@@ -392,7 +432,7 @@ void BatchCollisions::finish(std::uint32_t k) {
     run.steps = st.step;
     FailureWatch& watch = watch_[k];
     watch.set_rounding_work(rounding_work(k));
-    if (std::string failure = watch.check_energy(energy(k)); !failure.empty()) {
+    if (std::string failure = watch.check_energy(energy_now_[k]); !failure.empty()) {
         run.end = BatchRunEnd::failed;
         run.failure = "end: " + failure;
         return;

@@ -1100,6 +1100,10 @@ GrowthBatch::GrowthBatch(BatchBackend backend, std::uint64_t advance_steps)
 
 GrowthBatch::~GrowthBatch() = default;
 
+void GrowthBatch::set_threads(int threads) {
+    impl_->shared.batch.set_threads(threads);
+}
+
 void GrowthBatch::add(GrowthState& state, const GrowthControl& control) {
     if (state.parameters.physics.engine != Engine::batched) {
         throw InputError("engine of a batched growth",

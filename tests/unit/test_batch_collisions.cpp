@@ -84,14 +84,18 @@ TEST(BatchCollisions, EachCollisionInABatchIsTheCollisionAloneForAnySplitOfTheSt
     EXPECT_GE(missed, 5);
     EXPECT_GE(failed, 3);
     EXPECT_GE(early, 2);
-    // Batches of 7 (with B systems added in reverse) and of 64, advanced in
-    // chunks of 1, 37 and 1000 steps: every collision as alone.
+    // Batches of 7 (with B systems added in reverse) and of 64 (its energy
+    // checks on 2 threads), advanced in chunks of 1, 37 and 1000 steps: every
+    // collision as alone.
     for (const std::uint64_t chunk : {std::uint64_t{1}, std::uint64_t{37}, std::uint64_t{1000}}) {
         for (const std::size_t b : {std::size_t{7}, std::size_t{64}}) {
             if (chunk == 1 && b == 64) {
                 continue; // the slowest split on the largest batch adds nothing
             }
             BatchCollisions batch;
+            if (b == 64) {
+                batch.set_threads(2);
+            }
             std::vector<std::size_t> order;
             for (std::size_t k = 0; k < b; ++k) {
                 order.push_back(b == 7 ? b - 1 - k : k);

@@ -105,6 +105,9 @@ public:
     /// Advances every collision still running by at most `max_steps` steps, or
     /// to its end.
     void advance(std::uint64_t max_steps);
+    /// Host threads for the energy checks (E_low of each system that pauses,
+    /// all pairs; each system's alone, so the same bits for any count).
+    void set_threads(int threads);
 
     /// Drops the collisions whose `keep` entry is false (taking their runs
     /// with them); the others keep their order and their state, bit for bit,
@@ -131,6 +134,9 @@ private:
     void finish(std::uint32_t k);
     /// W of run k: what earlier energy checks added up, plus the monomers' since.
     double rounding_work(std::uint32_t k) const;
+    /// E_low's parts of every run that needs them after the kernels (an
+    /// energy check or its end), into energy_now_, on threads_ threads.
+    void compute_energies();
     /// At an energy check: the monomers' W into the run's, theirs restarted
     /// (so a relaxation resumed at a check adds up as an uninterrupted one).
     void fold_rounding_work(std::uint32_t k);
@@ -156,6 +162,8 @@ private:
         std::uint64_t stable_steps = 0;
     };
     std::vector<RelaxLimits> relax_limits_;
+    std::vector<EnergyBreakdown> energy_now_; ///< per run, from compute_energies()
+    int threads_ = 1;
 };
 
 /// The CUDA back end's part (src/cuda/batch_engine.cu, built with nvcc):
