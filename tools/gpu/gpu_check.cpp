@@ -43,6 +43,7 @@
 #include "placed_collisions.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -398,8 +399,12 @@ int main(int argc, char** argv) {
     // Benchmark: system-steps per second.
     std::ostringstream json;
     std::ostringstream table;
-    table << "| N | B | CPU System (1 core) | host batch | CUDA batch | CUDA / CPU |\n"
-          << "|---|---|---|---|---|---|\n";
+    // The last column: the host's energy checks (E_low of each system every
+    // 1024 of its steps, on one thread) against the CUDA back end's own time
+    // for those steps — above 1 the host, not the GPU, sets the pace.
+    table << "| N | B | CPU System (1 core) | host batch | CUDA batch | CUDA / CPU | host checks "
+             "(1 thread) / CUDA |\n"
+          << "|---|---|---|---|---|---|---|\n";
     json << "[";
     bool first_row = true;
     const std::vector<std::size_t> sizes =
@@ -410,6 +415,7 @@ int main(int argc, char** argv) {
     for (const std::size_t n : sizes) {
         const System0 one = cluster(n, 7, false, 0.0);
         double cpu_rate = 0.0;
+        double check_s = 0.0; // one energy check of one system on the host
         {
             System system(one.state, one.coefficients, one.dt_s);
             std::uint64_t steps = 0;
@@ -421,6 +427,17 @@ int main(int argc, char** argv) {
                 steps += 10;
             }
             cpu_rate = static_cast<double>(steps) / seconds(start);
+            std::uint64_t checks = 0;
+            double sink = 0.0;
+            const Clock::time_point check_start = Clock::now();
+            while (seconds(check_start) < budget_s || checks == 0) {
+                sink += system.energy().lower_bound();
+                ++checks;
+            }
+            check_s = seconds(check_start) / static_cast<double>(checks);
+            if (!std::isfinite(sink)) {
+                std::fprintf(stderr, "dustgrow_gpu_check: E_low is not finite\n");
+            }
         }
         for (const std::uint32_t b : batches) {
             std::vector<System0> systems(b, one);
@@ -462,15 +479,19 @@ int main(int argc, char** argv) {
                 return rate > 0.0 ? std::string(text) : std::string("—");
             };
             char ratio[32] = "—";
+            char checks[32] = "—";
             if (cuda_rate > 0.0) {
                 std::snprintf(ratio, sizeof ratio, "%.3g×", cuda_rate / cpu_rate);
+                // b checks per 1024 steps of b systems, which take 1024 b / rate.
+                std::snprintf(checks, sizeof checks, "%.3g", check_s * cuda_rate / 1024.0);
             }
             table << "| " << n << " | " << b << " | " << cell(cpu_rate) << " | " << cell(host_rate)
-                  << " | " << cell(cuda_rate) << " | " << ratio << " |\n";
+                  << " | " << cell(cuda_rate) << " | " << ratio << " | " << checks << " |\n";
             json << (first_row ? "" : ",") << "\n {\"n\": " << n << ", \"b\": " << b
                  << ", \"cpu_system_steps_per_s\": " << cpu_rate
                  << ", \"host_system_steps_per_s\": " << host_rate
-                 << ", \"cuda_system_steps_per_s\": " << cuda_rate << "}";
+                 << ", \"cuda_system_steps_per_s\": " << cuda_rate
+                 << ", \"host_energy_check_s\": " << check_s << "}";
             first_row = false;
         }
     }
