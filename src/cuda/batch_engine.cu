@@ -75,20 +75,6 @@ std::string cuda_batch_steps(const BatchView& device_view, unsigned long long st
 
 namespace dustgrow {
 
-bool cuda_device_available(std::string& why) {
-    int devices = 0;
-    const cudaError_t status = cudaGetDeviceCount(&devices);
-    if (status != cudaSuccess) {
-        why = std::string("no CUDA device: ") + cudaGetErrorString(status);
-        return false;
-    }
-    if (devices == 0) {
-        why = "no CUDA device";
-        return false;
-    }
-    return true;
-}
-
 std::vector<BatchDevice> cuda_devices(std::string& why) {
     std::vector<BatchDevice> devices;
     int count = 0;
@@ -122,6 +108,10 @@ std::vector<BatchDevice> cuda_devices(std::string& why) {
         devices.push_back(b);
     }
     return devices;
+}
+
+bool cuda_device_available(std::string& why) {
+    return !cuda_devices(why).empty();
 }
 
 bool cuda_use_device(int index, std::string& why) {

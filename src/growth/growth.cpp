@@ -386,12 +386,14 @@ struct SharedBatch {
         : batch(backend) {}
 };
 
-/// Awaiting it integrates one placed collision to its end: at once,
+/// Awaiting it integrates one run of the batched engine (a placed
+/// collision's, a relaxation's) or of the CPU engine to its end: at once,
 /// GrowthControl::advance_steps steps at a time (0: all at once), when the
 /// run is alone; in the shared batch otherwise, the growth suspended until
 /// the batch's driver has advanced the run to its end.
-struct CollisionRunAwaitable {
-    std::unique_ptr<CollisionIntegration> integration;
+template <class Integration, class Result>
+struct RunAwaitable {
+    std::unique_ptr<Integration> integration;
     SharedBatch* shared;
     std::uint64_t chunk;
 
@@ -406,8 +408,9 @@ struct CollisionRunAwaitable {
     void await_suspend(std::coroutine_handle<> growth) {
         shared->pending.push_back({integration.get(), growth});
     }
-    CollisionRun await_resume() { return std::move(integration->result()); }
+    Result await_resume() { return std::move(integration->result()); }
 };
+using CollisionRunAwaitable = RunAwaitable<CollisionIntegration, CollisionRun>;
 
 CollisionRunAwaitable run_collision(std::uint32_t index, ParticleState particles,
                                     const ContactList& history, const PhysicsParameters& physics,
@@ -508,25 +511,7 @@ private:
     Clock::time_point last_progress_ = Clock::now();
 };
 
-/// Awaiting it runs the relaxation to its end (CollisionRunAwaitable's way).
-struct RelaxRunAwaitable {
-    std::unique_ptr<RelaxIntegration> integration;
-    SharedBatch* shared;
-    std::uint64_t chunk;
-
-    bool await_ready() {
-        if (!integration->in_shared_batch()) {
-            while (!integration->advance(chunk)) {
-            }
-            return true;
-        }
-        return integration->advance(0);
-    }
-    void await_suspend(std::coroutine_handle<> growth) {
-        shared->pending.push_back({integration.get(), growth});
-    }
-    BatchCollisionRun await_resume() { return std::move(integration->result()); }
-};
+using RelaxRunAwaitable = RunAwaitable<RelaxIntegration, BatchCollisionRun>;
 
 /// One collision of §6.2: gives false if asked to stop before it finished
 /// (the state is then unchanged).
@@ -725,14 +710,11 @@ StiffnessAndStep relaxation_springs(const GrowthState& state) {
     return stiffness_and_step(state.parameters.physics, r_min, r_max, 1.0);
 }
 
-/// The final relaxation (§7), resumable from any saved step. A numerical
-/// failure redoes it from its start with dt halved, at most 3 times, as for
-/// collisions (§6.3).
-GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
-    const PhysicsParameters& physics = state.parameters.physics;
+/// The start of the final relaxation, on either engine: all linear and
+/// angular velocities zeroed (the paper zeroes the angular momentum so that
+/// contacts stop changing), and this start kept for retries.
+void begin_relaxation(GrowthState& state) {
     if (state.relax_steps_done == 0 && state.relax_dt_retries == 0) {
-        // Zero all linear and angular velocities (the paper zeroes the angular
-        // momentum so that contacts stop changing); keep this start for retries.
         for (std::size_t i = 0; i < state.particles.size(); ++i) {
             state.particles.set_velocity(i, {});
             state.particles.set_spin(i, {});
@@ -740,15 +722,51 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
         state.relax_start_particles = state.particles;
         state.relax_start_contacts = state.contacts;
     }
+}
+
+/// The relaxation's springs, with its dt after the halvings so far in `dt`;
+/// sets its step count and announces a fresh start.
+StiffnessAndStep relaxation_attempt(GrowthState& state, const GrowthControl& control, double& dt) {
+    const StiffnessAndStep springs = relaxation_springs(state);
+    dt = springs.dt_s / std::ldexp(1.0, static_cast<int>(state.relax_dt_retries));
+    state.relax_steps_total = steps_within_bound(
+        "the final relaxation", state.parameters.physics.relax_time_s, dt, control.max_steps);
+    if (state.relax_steps_done == 0 && control.on_event) {
+        control.on_event(0, "dt " + format_exact(dt) +
+                                " s: " + std::to_string(state.relax_steps_total) + " steps");
+    }
+    return springs;
+}
+
+/// A numerical failure of the relaxation after `steps` steps: named after 3
+/// halvings of dt, else redone from its start with dt halved once more.
+void retry_relaxation(GrowthState& state, const GrowthControl& control, std::uint64_t steps,
+                      const std::string& failure) {
+    if (state.relax_dt_retries == 3) {
+        throw NumericalError("numerical failure in the final relaxation at step " +
+                             std::to_string(steps) + " after 3 halvings of dt: " + failure);
+    }
+    ++state.relax_dt_retries;
+    state.relax_retried_steps += steps;
+    if (control.on_retry) {
+        control.on_retry(0, state.relax_dt_retries, steps, failure);
+    }
+    state.relax_stable_since_step = 0;
+    state.relax_graph_signature = 0;
+    state.particles = state.relax_start_particles;
+    state.contacts = state.relax_start_contacts;
+    state.relax_steps_done = 0;
+}
+
+/// The final relaxation (§7), resumable from any saved step. A numerical
+/// failure redoes it from its start with dt halved, at most 3 times, as for
+/// collisions (§6.3).
+GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
+    const PhysicsParameters& physics = state.parameters.physics;
+    begin_relaxation(state);
     while (true) {
-        const StiffnessAndStep springs = relaxation_springs(state);
-        const double dt = springs.dt_s / std::ldexp(1.0, static_cast<int>(state.relax_dt_retries));
-        state.relax_steps_total =
-            steps_within_bound("the final relaxation", physics.relax_time_s, dt, control.max_steps);
-        if (state.relax_steps_done == 0 && control.on_event) {
-            control.on_event(0, "dt " + format_exact(dt) +
-                                    " s: " + std::to_string(state.relax_steps_total) + " steps");
-        }
+        double dt = 0.0;
+        const StiffnessAndStep springs = relaxation_attempt(state, control, dt);
         const bool starting = state.relax_steps_done == 0;
         System system(state.particles, pair_coefficients(physics, springs), dt, control.force_loop,
                       state.contacts);
@@ -829,21 +847,7 @@ GrowthStatus relax(GrowthState& state, const GrowthControl& control) {
             save();
             return GrowthStatus::complete;
         }
-        if (state.relax_dt_retries == 3) {
-            throw NumericalError("numerical failure in the final relaxation at step " +
-                                 std::to_string(system.steps()) +
-                                 " after 3 halvings of dt: " + failure);
-        }
-        ++state.relax_dt_retries;
-        state.relax_retried_steps += system.steps();
-        if (control.on_retry) {
-            control.on_retry(0, state.relax_dt_retries, system.steps(), failure);
-        }
-        state.relax_stable_since_step = 0;
-        state.relax_graph_signature = 0;
-        state.particles = state.relax_start_particles;
-        state.contacts = state.relax_start_contacts;
-        state.relax_steps_done = 0;
+        retry_relaxation(state, control, system.steps(), failure);
     }
 }
 
@@ -858,23 +862,10 @@ detail::Task<GrowthStatus> relax_task(GrowthState& state, const GrowthControl& c
     if (physics.engine != Engine::batched) {
         co_return relax(state, control);
     }
-    if (state.relax_steps_done == 0 && state.relax_dt_retries == 0) {
-        for (std::size_t i = 0; i < state.particles.size(); ++i) {
-            state.particles.set_velocity(i, {});
-            state.particles.set_spin(i, {});
-        }
-        state.relax_start_particles = state.particles;
-        state.relax_start_contacts = state.contacts;
-    }
+    begin_relaxation(state);
     while (true) {
-        const StiffnessAndStep springs = relaxation_springs(state);
-        const double dt = springs.dt_s / std::ldexp(1.0, static_cast<int>(state.relax_dt_retries));
-        state.relax_steps_total =
-            steps_within_bound("the final relaxation", physics.relax_time_s, dt, control.max_steps);
-        if (state.relax_steps_done == 0 && control.on_event) {
-            control.on_event(0, "dt " + format_exact(dt) +
-                                    " s: " + std::to_string(state.relax_steps_total) + " steps");
-        }
+        double dt = 0.0;
+        const StiffnessAndStep springs = relaxation_attempt(state, control, dt);
         const auto start = Clock::now();
         const std::uint64_t chunk = control.advance_steps == 0
                                         ? std::numeric_limits<std::uint64_t>::max()
@@ -903,22 +894,8 @@ detail::Task<GrowthStatus> relax_task(GrowthState& state, const GrowthControl& c
         }
         // Failed: "step N: what" or "end: what" — the message names the step apart.
         const std::size_t colon = run.failure.find(": ");
-        const std::string failure =
-            colon == std::string::npos ? run.failure : run.failure.substr(colon + 2);
-        if (state.relax_dt_retries == 3) {
-            throw NumericalError("numerical failure in the final relaxation at step " +
-                                 std::to_string(run.steps) + " after 3 halvings of dt: " + failure);
-        }
-        ++state.relax_dt_retries;
-        state.relax_retried_steps += run.steps;
-        if (control.on_retry) {
-            control.on_retry(0, state.relax_dt_retries, run.steps, failure);
-        }
-        state.relax_stable_since_step = 0;
-        state.relax_graph_signature = 0;
-        state.particles = state.relax_start_particles;
-        state.contacts = state.relax_start_contacts;
-        state.relax_steps_done = 0;
+        retry_relaxation(state, control, run.steps,
+                         colon == std::string::npos ? run.failure : run.failure.substr(colon + 2));
     }
 }
 
