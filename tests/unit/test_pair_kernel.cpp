@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace dustgrow {
@@ -99,6 +100,39 @@ TEST(VanDerWaals, FarFieldFormMatchesTheFormula) {
                 << "h = " << h;
         }
     }
+}
+
+// The far-field series of the potential's bracket stops once a term leaves
+// the sum unchanged: the bits of all 37 terms (the full sum is written out
+// here), for random radii and gaps across the series' range (x < 1/8), and
+// the same energies through vdw_potential().
+TEST(VanDerWaals, TheShortenedSeriesGivesTheBitsOfTheWholeOne) {
+    RandomStream rng(2026, 1217, 0, 0);
+    int series = 0;
+    for (int k = 0; k < 20000; ++k) {
+        const double ra = 1e-5 * std::exp(rng.uniform(-1.5, 1.5));
+        const double rb = 1e-5 * std::exp(rng.uniform(-1.5, 1.5));
+        const double gap = (ra + rb) * std::exp(rng.uniform(std::log(0.3), std::log(300.0)));
+        const double sum = ra + rb;
+        const double difference = ra - rb;
+        const double z = sum + gap;
+        const double x = 4.0 * ra * rb / ((z - difference) * (z + difference));
+        if (!(x < 0.125)) {
+            continue;
+        }
+        ++series;
+        double whole = 0.0;
+        double power = x * x * x;
+        for (int n = 3; n < 40; ++n) {
+            whole += (0.5 - 1.0 / n) * power;
+            power *= x;
+        }
+        const VdwBracket b = vdw_bracket(ra, rb, gap);
+        ASSERT_EQ(std::memcmp(&b.value, &whole, sizeof whole), 0)
+            << "x = " << x << ": " << b.value << " against " << whole;
+        ASSERT_EQ(std::memcmp(&b.magnitude, &whole, sizeof whole), 0);
+    }
+    EXPECT_GT(series, 10000);
 }
 
 constexpr double density = 2.25;

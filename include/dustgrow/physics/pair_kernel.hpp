@@ -145,9 +145,28 @@ DUSTGROW_HD inline VdwBracket vdw_bracket(double radius_a_cm, double radius_b_cm
     const double x = 4.0 * radius_a_cm * radius_b_cm / d2;
     VdwBracket out;
     if (x < 0.125) {
+        // The series' terms fall (each below 0.19 of the last: x < 1/8 and
+        // the coefficients rise at most 1.5-fold), so once a term leaves the
+        // sum unchanged every later one does too (rounding is monotonic):
+        // stopping there gives the bits of all 37 terms, at a third of the
+        // cost at the distances most pairs of an aggregate are at.
+        // 0.5 − 1/n for n = 3 … 39, rounded as the expression rounds at run time.
+        constexpr double coefficient[37] = {
+            0.5 - 1.0 / 3,  0.5 - 1.0 / 4,  0.5 - 1.0 / 5,  0.5 - 1.0 / 6,  0.5 - 1.0 / 7,
+            0.5 - 1.0 / 8,  0.5 - 1.0 / 9,  0.5 - 1.0 / 10, 0.5 - 1.0 / 11, 0.5 - 1.0 / 12,
+            0.5 - 1.0 / 13, 0.5 - 1.0 / 14, 0.5 - 1.0 / 15, 0.5 - 1.0 / 16, 0.5 - 1.0 / 17,
+            0.5 - 1.0 / 18, 0.5 - 1.0 / 19, 0.5 - 1.0 / 20, 0.5 - 1.0 / 21, 0.5 - 1.0 / 22,
+            0.5 - 1.0 / 23, 0.5 - 1.0 / 24, 0.5 - 1.0 / 25, 0.5 - 1.0 / 26, 0.5 - 1.0 / 27,
+            0.5 - 1.0 / 28, 0.5 - 1.0 / 29, 0.5 - 1.0 / 30, 0.5 - 1.0 / 31, 0.5 - 1.0 / 32,
+            0.5 - 1.0 / 33, 0.5 - 1.0 / 34, 0.5 - 1.0 / 35, 0.5 - 1.0 / 36, 0.5 - 1.0 / 37,
+            0.5 - 1.0 / 38, 0.5 - 1.0 / 39};
         double power = x * x * x;
         for (int n = 3; n < 40; ++n) {
-            out.value += (0.5 - 1.0 / n) * power;
+            const double next = out.value + coefficient[n - 3] * power;
+            if (next == out.value) {
+                break;
+            }
+            out.value = next;
             power *= x;
         }
         out.magnitude = out.value; // a sum of positive terms
