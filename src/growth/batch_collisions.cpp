@@ -333,8 +333,11 @@ void BatchCollisions::compute_energies() {
     std::vector<std::uint32_t> due;
     for (std::uint32_t k = 0; k < size(); ++k) {
         const BatchCollisionState& st = state_[k];
-        if (!ended(k) && (st.outcome == batch_running || st.outcome == batch_settled) &&
-            (st.energy_due != 0u || st.outcome == batch_settled)) {
+        // What judge() checks: every energy check due (whatever else ended
+        // the step, but a failure found on the device), and every settled end.
+        const bool failed =
+            st.outcome == batch_failed_overlap || st.outcome == batch_failed_not_finite;
+        if (!ended(k) && !failed && (st.energy_due != 0u || st.outcome == batch_settled)) {
             due.push_back(k);
         }
     }
