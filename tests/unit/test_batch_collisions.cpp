@@ -128,6 +128,14 @@ TEST(BatchCollisions, EventsAreNamedAsOnTheCpuPath) {
     EXPECT_EQ(miss.end, BatchRunEnd::missed);
     EXPECT_GT(miss.steps, 0u);
     EXPECT_EQ(miss.steps % batch_sparse_check_every, 0u); // checked every 64 steps
+    // A projectile whose approach time runs out on the step of an energy
+    // check (step 1024): missed, the check passed on that step's own E_low.
+    BatchCollisionSetup late = placed(7, 5, 1e-3, Aim::away, physics);
+    late.miss_distance_cm = 1.0; // never receding far enough: the time limit ends it
+    late.approach_steps = batch_energy_check_every;
+    const BatchCollisionRun timed_out = alone(late);
+    EXPECT_EQ(timed_out.end, BatchRunEnd::missed) << timed_out.failure;
+    EXPECT_EQ(timed_out.steps, batch_energy_check_every);
     // A slow hit sticks and settles settle_steps after its first contact.
     const BatchCollisionSetup hit_setup = placed(7, 5, 3.0, Aim::at_target, physics);
     const BatchCollisionRun hit = alone(hit_setup);
