@@ -114,6 +114,13 @@ private:
     void run_inline_batched();
     /// The view of the slot running task `id`, if one is.
     WorkerView* view_of(std::uint64_t id);
+    /// The control of a task run in this process on slot `slot`: its
+    /// checkpoints to the checkpoint folder, its progress into the slot's
+    /// view, the live status, the lock and the archive kept up meanwhile.
+    TaskRunControl inline_control(const Task& task, std::uint32_t slot, BatchBackend backend);
+    /// A task run in this process ended: its note logged, its result or its
+    /// checkpoint kept.
+    void inline_ended(std::uint64_t id, TaskRun& run);
     void run_distributed();
 
     const Manifest& manifest_;
@@ -529,40 +536,16 @@ void Master::run_inline_batched() {
         slot->key = free_keys.back();
         free_keys.pop_back();
         started(task, {0, slot->key});
-        const std::uint64_t id = task.id;
-        WorkerView& view = workers_[{0, slot->key}];
-        TaskRunControl control = task_control(
-            options_, plan.backend, manifest_.records_trajectory(task.coordinates.replica), stop_,
-            [this] { maintain(false); });
-        control.checkpoint = [this, id](const std::string& image, std::uint32_t collisions) {
-            checkpoint(id, image, collisions);
-            maintain(false);
-        };
-        control.progress = [this, &view](std::uint32_t done, std::uint32_t total,
-                                         const char* phase) {
-            view.collisions_done = done;
-            view.collisions_total = total;
-            view.phase = phase;
-            view.heartbeat_unix = unix_now();
-            maintain(false);
-        };
-        slot->execution = std::make_unique<TaskExecution>(task, read_file(checkpoint_path(id)),
-                                                          resumes_of(id), std::move(control));
+        slot->execution = std::make_unique<TaskExecution>(
+            task, read_file(checkpoint_path(task.id)), resumes_of(task.id),
+            inline_control(task, slot->key, plan.backend));
         batch.add(slot->execution->state(), slot->execution->growth_control());
         slots.push_back(std::move(slot));
     };
     batch.on_finished = [&](std::size_t k, const GrowthBatch::Outcome& outcome) {
         Slot& slot = *slots[k];
         TaskRun run = slot.execution->finish(outcome.status, outcome.error);
-        const std::uint64_t id = slot.task->id;
-        if (!run.checkpoint_note.empty()) {
-            log_line("task %s: %s", task_id_text(id).c_str(), run.checkpoint_note.c_str());
-        }
-        if (run.outcome == TaskOutcome::finished) {
-            finished(std::move(run.result));
-        } else {
-            stopped(id, run.checkpoint_image);
-        }
+        inline_ended(slot.task->id, run);
         slot.execution.reset(); // the growth's state is no longer needed
         free_keys.push_back(slot.key);
         maintain(false);
@@ -580,43 +563,50 @@ void Master::run_inline() {
         run_inline_batched();
         return;
     }
-    WorkerView& self = workers_[{0, 0}];
     while (!stop_.check()) {
         const std::optional<const Task*> next = next_task();
         if (!next) {
             break;
         }
         const Task& task = **next;
-        const std::uint64_t id = task.id;
-        const std::uint32_t resumes = resumes_of(id);
+        const std::uint32_t resumes = resumes_of(task.id);
         started(task, {0, 0});
-        // The live status, the lock and the archive are kept up to date while
-        // the task runs (also while it measures, which reports no collisions).
-        TaskRunControl control = task_control(
-            options_, plan.backend, manifest_.records_trajectory(task.coordinates.replica), stop_,
-            [this] { maintain(false); });
-        control.checkpoint = [&](const std::string& image, std::uint32_t collisions) {
-            checkpoint(id, image, collisions);
-            maintain(false);
-        };
-        control.progress = [&](std::uint32_t done, std::uint32_t total, const char* phase) {
-            self.collisions_done = done;
-            self.collisions_total = total;
-            self.phase = phase;
-            self.heartbeat_unix = unix_now();
-            maintain(false);
-        };
-        const std::string image = read_file(checkpoint_path(id));
-        TaskRun run = run_task(task, image, resumes, control);
-        if (!run.checkpoint_note.empty()) {
-            log_line("task %s: %s", task_id_text(id).c_str(), run.checkpoint_note.c_str());
-        }
-        if (run.outcome == TaskOutcome::finished) {
-            finished(std::move(run.result));
-        } else {
-            stopped(id, run.checkpoint_image);
-        }
+        TaskRun run = run_task(task, read_file(checkpoint_path(task.id)), resumes,
+                               inline_control(task, 0, plan.backend));
+        inline_ended(task.id, run);
         maintain(false);
+    }
+}
+
+TaskRunControl Master::inline_control(const Task& task, std::uint32_t slot, BatchBackend backend) {
+    // Kept up also while the task measures, which reports no collisions.
+    TaskRunControl control =
+        task_control(options_, backend, manifest_.records_trajectory(task.coordinates.replica),
+                     stop_, [this] { maintain(false); });
+    const std::uint64_t id = task.id;
+    control.checkpoint = [this, id](const std::string& image, std::uint32_t collisions) {
+        checkpoint(id, image, collisions);
+        maintain(false);
+    };
+    WorkerView& view = workers_[{0, slot}];
+    control.progress = [this, &view](std::uint32_t done, std::uint32_t total, const char* phase) {
+        view.collisions_done = done;
+        view.collisions_total = total;
+        view.phase = phase;
+        view.heartbeat_unix = unix_now();
+        maintain(false);
+    };
+    return control;
+}
+
+void Master::inline_ended(std::uint64_t id, TaskRun& run) {
+    if (!run.checkpoint_note.empty()) {
+        log_line("task %s: %s", task_id_text(id).c_str(), run.checkpoint_note.c_str());
+    }
+    if (run.outcome == TaskOutcome::finished) {
+        finished(std::move(run.result));
+    } else {
+        stopped(id, run.checkpoint_image);
     }
 }
 
