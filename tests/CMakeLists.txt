@@ -20,7 +20,7 @@ function(dustgrow_add_test name label)
         PROPERTIES LABELS ${label})
 endfunction()
 
-dustgrow_add_test(unit_core unit unit/test_random.cpp)
+dustgrow_add_test(unit_core unit unit/test_random.cpp unit/test_portable_log.cpp)
 dustgrow_add_test(unit_physics unit unit/test_pair_kernel.cpp unit/test_stiffness.cpp)
 dustgrow_add_test(unit_dem unit unit/test_force_loop.cpp unit/test_two_body.cpp
     unit/test_batch_engine.cpp)

@@ -10,8 +10,10 @@
 // stepped until it needs the host (an event, an energy check every 1024 steps,
 // its step limit).
 //
-// Compiled in CI; it has not yet run on a GPU (none was lent). The batch is
-// copied in and out at every call (no device-resident mirror yet).
+// Compiled in CI; it has not yet run on a GPU (none was lent). The collision
+// batch stays on the device for a whole BatchCollisions::advance()
+// (ResidentBatch, tested on the host through BatchCollisions::emulate_device());
+// cuda_step() (the engine alone, for the benchmark) copies in and out per call.
 #include "dustgrow/dem/batch_cuda.hpp"
 #include "dustgrow/dem/batch_kernel.hpp"
 #include "dustgrow/growth/batch_collisions.hpp"
@@ -19,6 +21,8 @@
 
 #include <cuda_runtime.h>
 
+#include <cstdlib>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -220,28 +224,89 @@ private:
     std::size_t n_, b_, table_;
 };
 
+/// A system's kinematics in its block's shared memory: 11 arrays of n
+/// doubles (position, velocity, spin, radius, mass), monomer j at j − begin.
+struct SharedKinematics {
+    double* cache;
+    std::uint32_t begin;
+    std::uint32_t n;
+    static constexpr std::uint32_t doubles_per_monomer = 11;
+    /// Radius and mass (constant over the launch).
+    __device__ void load_constants(const BatchView& v, std::uint32_t i) const {
+        const std::uint32_t k = i - begin;
+        cache[9 * n + k] = v.radius_cm[i];
+        cache[10 * n + k] = v.mass_g[i];
+    }
+    /// Position, velocity and spin (after each drift).
+    __device__ void load_motion(const BatchView& v, std::uint32_t i) const {
+        const std::uint32_t k = i - begin;
+        cache[k] = v.x[i];
+        cache[n + k] = v.y[i];
+        cache[2 * n + k] = v.z[i];
+        cache[3 * n + k] = v.vx[i];
+        cache[4 * n + k] = v.vy[i];
+        cache[5 * n + k] = v.vz[i];
+        cache[6 * n + k] = v.wx[i];
+        cache[7 * n + k] = v.wy[i];
+        cache[8 * n + k] = v.wz[i];
+    }
+    DUSTGROW_HD MonomerKinematics operator()(std::uint32_t j) const {
+        const double* c = cache + (j - begin);
+        return {{c[0], c[n], c[2 * n]},
+                {c[3 * n], c[4 * n], c[5 * n]},
+                {c[6 * n], c[7 * n], c[8 * n]},
+                c[9 * n],
+                c[10 * n]};
+    }
+};
+
 /// Systems of a collision batch (growth/batch_events.hpp), one per block,
 /// each stepped while batch_collision_runs() holds for it: the host back
 /// end's loop (BatchCollisions::run_kernels()) with the monomers over threads.
+///
+/// With `Shared`, the forces read the system's kinematics from the block's
+/// copy in shared memory (SharedKinematics: 11 doubles per monomer, loaded
+/// after each drift), the values of the view, so the same bits; the launch
+/// gives 11 × 8 × (the largest system's monomers) bytes of it.
+template <bool Shared>
 __global__ void batch_collision_kernel(BatchView v, BatchCollisionView c) {
+    extern __shared__ double cache[];
     const std::uint32_t s = blockIdx.x;
     if (s >= v.systems) {
         return;
     }
     const std::uint32_t begin = v.offset[s];
     const std::uint32_t end = v.offset[s + 1];
+    const SharedKinematics shared{cache, begin, end - begin};
+    if (Shared) {
+        for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+            shared.load_constants(v, i);
+        }
+    }
     BatchCollisionState* st = c.state + s;
+    bool stepped = false;
     while (true) {
         __syncthreads(); // thread 0's events of the last step are seen by all
         if (!batch_collision_runs(*st)) {
             break; // every thread reads the same state here
         }
+        stepped = true;
         for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
             batch_collision_drift(v, c, s, i);
         }
         __syncthreads();
-        for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
-            batch_monomer_forces(v, s, i, BatchHistory::table);
+        if (Shared) {
+            for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+                shared.load_motion(v, i);
+            }
+            __syncthreads();
+            for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+                batch_monomer_forces(v, s, i, BatchHistory::table, shared);
+            }
+        } else {
+            for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+                batch_monomer_forces(v, s, i, BatchHistory::table);
+            }
         }
         __syncthreads();
         if (threadIdx.x == 0) {
@@ -255,6 +320,25 @@ __global__ void batch_collision_kernel(BatchView v, BatchCollisionView c) {
         __syncthreads(); // every monomer's flags are set
         if (threadIdx.x == 0) {
             batch_collision_events(v, c, s);
+        }
+    }
+    // E_low's parts where the host needs them (the host back end's
+    // run_system(), the same kernels): every monomer's shares, then
+    // each part summed by one thread in the monomers' order.
+    if (stepped && batch_energy_wanted(*st)) { // the same for every thread (synced above)
+        for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+            batch_monomer_energy(v, c, s, i);
+        }
+        __syncthreads();
+        for (std::uint32_t part = threadIdx.x; part < batch_energy_parts; part += blockDim.x) {
+            batch_system_energy_part(v, c, s, part);
+        }
+        if (threadIdx.x == 0) {
+            batch_system_rounding_work(v, c, s);
+        }
+        __syncthreads(); // W summed before the monomers' restart
+        for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
+            batch_restart_rounding_work(c, s, i);
         }
     }
 }
@@ -278,39 +362,77 @@ std::string cuda_step(BatchEngine& engine, std::uint64_t steps, unsigned threads
     return {};
 }
 
-std::string cuda_collision_steps(const BatchView& host, const BatchCollisionView& collisions,
-                                 std::uint32_t monomers, unsigned threads_per_block) {
-    if (host.systems == 0) {
-        return {};
+namespace {
+
+/// Device memory for a ResidentBatch (growth/batch_residence.hpp) on this
+/// thread's current device: the first CUDA error is kept and ends every
+/// later call.
+class CudaMemory {
+public:
+    explicit CudaMemory(unsigned threads_per_block)
+        : threads_per_block_(threads_per_block) {
+        // DUSTGROW_CUDA_GLOBAL_MEMORY=1: never the shared-memory kernel (for
+        // tools/gpu-check, which checks both against the host).
+        const char* global = std::getenv("DUSTGROW_CUDA_GLOBAL_MEMORY");
+        global_only_ = global != nullptr && std::string(global) == "1";
     }
-    DeviceBatch batch(host, monomers);
-    DeviceBuffers& buffers = batch.buffers();
-    BatchCollisionView device;
-    device.state = buffers.copy_in(collisions.state, host.systems);
-    double* const host_arrays[] = {collisions.drift_error_x, collisions.drift_error_y,
-                                   collisions.drift_error_z, collisions.work_old,
-                                   collisions.kinetic,       collisions.rounding_work};
-    double** device_arrays[] = {&device.drift_error_x, &device.drift_error_y,
-                                &device.drift_error_z, &device.work_old,
-                                &device.kinetic,       &device.rounding_work};
-    for (std::size_t k = 0; k < 6; ++k) {
-        *device_arrays[k] = buffers.copy_in(host_arrays[k], monomers);
+    void* allocate(std::size_t bytes) {
+        void* device = nullptr;
+        if (!error_.empty()) {
+            return nullptr;
+        }
+        const cudaError_t status = cudaMalloc(&device, bytes);
+        if (status != cudaSuccess) {
+            note(status);
+            return nullptr;
+        }
+        return device;
     }
-    if (!buffers.error().empty()) {
-        return buffers.error();
+    void release(void* device) { cudaFree(device); }
+    void to_device(void* device, const void* host, std::size_t bytes) {
+        if (error_.empty()) {
+            note(cudaMemcpy(device, host, bytes, cudaMemcpyHostToDevice));
+        }
     }
-    batch_collision_kernel<<<host.systems, threads_per_block>>>(batch.device(), device);
-    buffers.note(cudaGetLastError());
-    buffers.note(cudaDeviceSynchronize());
-    if (!buffers.error().empty()) {
-        return buffers.error();
+    void to_host(void* host, const void* device, std::size_t bytes) {
+        if (error_.empty()) {
+            note(cudaMemcpy(host, device, bytes, cudaMemcpyDeviceToHost));
+        }
     }
-    batch.copy_back();
-    buffers.copy_out(collisions.state, device.state, host.systems);
-    for (std::size_t k = 0; k < 6; ++k) {
-        buffers.copy_out(host_arrays[k], *device_arrays[k], monomers);
+    std::string error() const { return error_; }
+    void launch(const BatchView& v, const BatchCollisionView& c, std::uint32_t largest) {
+        if (!error_.empty() || v.systems == 0) {
+            return;
+        }
+        // The system in shared memory where the largest fits in the 48 KiB a
+        // block has without opting in (N ≤ 558).
+        const std::size_t bytes =
+            std::size_t{SharedKinematics::doubles_per_monomer} * sizeof(double) * largest;
+        if (!global_only_ && bytes <= 48 * 1024) {
+            batch_collision_kernel<true><<<v.systems, threads_per_block_, bytes>>>(v, c);
+        } else {
+            batch_collision_kernel<false><<<v.systems, threads_per_block_>>>(v, c);
+        }
+        note(cudaGetLastError());
+        note(cudaDeviceSynchronize());
     }
-    return buffers.error();
+    void host_is_stale(void*, std::size_t) {}
+
+private:
+    void note(cudaError_t status) {
+        if (status != cudaSuccess && error_.empty()) {
+            error_ = cudaGetErrorString(status);
+        }
+    }
+    unsigned threads_per_block_;
+    bool global_only_ = false;
+    std::string error_;
+};
+
+} // namespace
+
+std::unique_ptr<BatchResidence> cuda_residence(unsigned threads_per_block) {
+    return std::make_unique<ResidentBatch<CudaMemory>>(CudaMemory(threads_per_block));
 }
 
 } // namespace dustgrow

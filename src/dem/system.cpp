@@ -147,18 +147,10 @@ EnergyBreakdown energy_breakdown(const ParticleState& p, const PairCoefficients&
                 const double ri = p.radius_cm[i];
                 const double rj = p.radius_cm[j];
                 const double gap = norm(p.position(j) - p.position(i)) - (ri + rj);
-                const VdwPotential potential =
-                    vdw_potential(ri, rj, gap, pc.hamaker_erg, pc.h_min_cm);
-                double u = potential.energy_erg;
-                if (pc.vdw_cutoff_radii > 0.0 && i != pc.exact_index && j != pc.exact_index) {
-                    // The potential of the cut-off force: shifted to 0 at the
-                    // cut-off gap, 0 beyond, so that E_low stays a bound.
-                    const double cut =
-                        std::max(pc.vdw_cutoff_radii * std::max(ri, rj), pc.h_min_cm);
-                    u = gap > cut ? 0.0
-                                  : u - vdw_potential_erg(ri, rj, cut, pc.hamaker_erg, pc.h_min_cm);
-                }
-                e.vdw_erg += u;
+                const bool culled =
+                    pc.vdw_cutoff_radii > 0.0 && i != pc.exact_index && j != pc.exact_index;
+                const VdwPotential potential = vdw_pair_energy(ri, rj, gap, pc, culled);
+                e.vdw_erg += potential.energy_erg;
                 e.vdw_magnitude_erg += potential.magnitude_erg;
             }
         }

@@ -15,6 +15,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <string>
@@ -70,10 +72,10 @@ void use_batch_device(int index) {
 std::uint64_t batch_device_bytes(std::uint32_t monomers) {
     constexpr std::uint64_t slots = 16; // BatchEngine's history entries per monomer
     // 20 arrays of the engine's view, the history table's two halves, the
-    // collision records' 6 per-monomer arrays.
+    // collision records' 6 per-monomer arrays and E_low's 5 parts.
     const std::uint64_t per_monomer = 20 * sizeof(double) +
                                       2 * slots * (sizeof(std::uint32_t) + sizeof(double)) +
-                                      6 * sizeof(double);
+                                      (6 + batch_energy_parts) * sizeof(double);
     const std::uint64_t per_system = sizeof(PairCoefficients) + sizeof(BatchCollisionState) +
                                      2 * sizeof(std::uint64_t) + 2 * sizeof(std::uint32_t);
     return per_monomer * monomers + per_system;
@@ -93,11 +95,17 @@ BatchCollisions::BatchCollisions(BatchBackend backend, std::uint32_t slots)
         throw InputError("engine back end", std::string(to_string(backend)),
                          "a back end this machine has (" + why + ")");
     }
+    if (backend == BatchBackend::cuda) {
+        residence_ = cuda_residence(batch_threads_per_block);
+    }
 }
 
 std::uint32_t
 BatchCollisions::add(const BatchCollisionSetup& setup, std::function<bool()> stop,
                      std::function<void(const BatchCollisions&, std::uint32_t)> at_check) {
+    if (resident_) {
+        throw Error("BatchCollisions::add() inside advance() (the batch is on the device)");
+    }
     const ParticleState& p = setup.particles;
     if (p.size() < (setup.relaxation ? 1u : 2u)) {
         throw InputError("monomers of a batched collision", std::to_string(p.size()),
@@ -134,12 +142,16 @@ BatchCollisions::add(const BatchCollisionSetup& setup, std::function<bool()> sto
                              &kinetic_, &rounding_work_}) {
         v->resize(n, 0.0);
     }
+    for (AlignedVector& v : monomer_energy_) {
+        v.resize(n, 0.0);
+    }
     runs_.emplace_back();
     stop_.push_back(std::move(stop));
     at_check_.push_back(std::move(at_check));
     if (setup.energy) {
         watch_.emplace_back(r_min, setup.physics, *setup.energy);
     } else {
+        measure_energy(k);
         watch_.emplace_back(r_min, setup.physics, energy(k).lower_bound());
     }
     rounding_folded_.push_back(watch_.back().energy().rounding_work_erg);
@@ -166,6 +178,9 @@ std::uint32_t BatchCollisions::running() const {
 
 std::vector<std::optional<std::uint32_t>>
 BatchCollisions::keep_only(const std::vector<bool>& keep) {
+    if (resident_) {
+        throw Error("BatchCollisions::keep_only() inside advance() (the batch is on the device)");
+    }
     if (keep.size() != size()) {
         throw InputError("collisions to keep", std::to_string(keep.size()),
                          std::to_string(size()) + " (one entry per collision)");
@@ -175,7 +190,8 @@ BatchCollisions::keep_only(const std::vector<bool>& keep) {
         old_begin.push_back(engine_.first_monomer(k));
     }
     engine_.keep_only(keep, {&drift_error_x_, &drift_error_y_, &drift_error_z_, &work_old_,
-                             &kinetic_, &rounding_work_});
+                             &kinetic_, &rounding_work_, &monomer_energy_[0], &monomer_energy_[1],
+                             &monomer_energy_[2], &monomer_energy_[3], &monomer_energy_[4]});
     std::vector<std::optional<std::uint32_t>> map(keep.size());
     std::uint32_t to = 0;
     for (std::uint32_t k = 0; k < keep.size(); ++k) {
@@ -215,41 +231,125 @@ BatchCollisionView BatchCollisions::collision_view() {
     c.work_old = work_old_.data();
     c.kinetic = kinetic_.data();
     c.rounding_work = rounding_work_.data();
+    for (std::uint32_t part = 0; part < batch_energy_parts; ++part) {
+        c.monomer_energy[part] = monomer_energy_[part].data();
+    }
     return c;
 }
 
-void BatchCollisions::run_kernels() {
-    if (backend_ == BatchBackend::cuda) {
-        const std::string error = cuda_collision_steps(engine_.view(), collision_view(),
-                                                       engine_.monomers(), batch_threads_per_block);
-        if (!error.empty()) {
-            throw Error("the CUDA back end failed: " + error);
-        }
+namespace {
+
+/// E_low's parts of system s (the monomers' shares, then their sums).
+void measure_system_energy(const BatchView& v, const BatchCollisionView& c, std::uint32_t s) {
+    for (std::uint32_t i = v.offset[s]; i < v.offset[s + 1]; ++i) {
+        batch_monomer_energy(v, c, s, i);
+    }
+    for (std::uint32_t part = 0; part < batch_energy_parts; ++part) {
+        batch_system_energy_part(v, c, s, part);
+    }
+}
+
+/// The host loop's kernels for system s (the CUDA kernel's, a monomer at a
+/// time): its steps until it needs the host, then E_low's parts and W where
+/// wanted (batch_energy_wanted()).
+void run_system(const BatchView& v, const BatchCollisionView& c, std::uint32_t s) {
+    const std::uint32_t begin = v.offset[s];
+    const std::uint32_t end = v.offset[s + 1];
+    BatchCollisionState& st = c.state[s];
+    if (!batch_collision_runs(st)) { // it did not step: nothing new to measure
         return;
     }
-    const BatchView v = engine_.view();
-    const BatchCollisionView c = collision_view();
-    for (std::uint32_t s = 0; s < engine_.systems(); ++s) {
-        const std::uint32_t begin = v.offset[s];
-        const std::uint32_t end = v.offset[s + 1];
-        BatchCollisionState& st = state_[s];
-        while (batch_collision_runs(st)) {
-            for (std::uint32_t i = begin; i < end; ++i) {
-                batch_collision_drift(v, c, s, i);
-            }
-            for (std::uint32_t i = begin; i < end; ++i) {
-                batch_monomer_forces(v, s, i, BatchHistory::table);
-            }
-            ++v.evaluations[s];
-            for (std::uint32_t i = begin; i < end; ++i) {
-                batch_collision_kick_and_check(v, c, s, i, st.step + 1);
-            }
-            batch_collision_events(v, c, s);
+    while (batch_collision_runs(st)) {
+        for (std::uint32_t i = begin; i < end; ++i) {
+            batch_collision_drift(v, c, s, i);
+        }
+        for (std::uint32_t i = begin; i < end; ++i) {
+            batch_monomer_forces(v, s, i, BatchHistory::table);
+        }
+        ++v.evaluations[s];
+        for (std::uint32_t i = begin; i < end; ++i) {
+            batch_collision_kick_and_check(v, c, s, i, st.step + 1);
+        }
+        batch_collision_events(v, c, s);
+    }
+    if (batch_energy_wanted(st)) {
+        measure_system_energy(v, c, s);
+        batch_system_rounding_work(v, c, s);
+        for (std::uint32_t i = begin; i < end; ++i) {
+            batch_restart_rounding_work(c, s, i);
         }
     }
 }
 
+/// Every system of the views, each alone on a thread: the kernels touch only
+/// its own monomers and records, so any thread count gives the same bits.
+void run_systems(const BatchView& v, const BatchCollisionView& c, int threads) {
+    const auto systems = static_cast<std::ptrdiff_t>(v.systems);
+#if DUSTGROW_HAVE_OPENMP
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1 && systems > 1)
+#endif
+    for (std::ptrdiff_t s = 0; s < systems; ++s) {
+        run_system(v, c, static_cast<std::uint32_t>(s));
+    }
+}
+
+/// Host memory standing in for a device's (emulate_device()): the host
+/// loop's kernels on the resident copy, the host's stale arrays poisoned
+/// (all bits set: NaN doubles, empty history slots).
+struct EmulatedMemory {
+    int threads = 1;
+    void* allocate(std::size_t bytes) { return std::malloc(bytes); }
+    void release(void* p) { std::free(p); }
+    void to_device(void* device, const void* host, std::size_t bytes) {
+        std::memcpy(device, host, bytes);
+    }
+    void to_host(void* host, const void* device, std::size_t bytes) {
+        std::memcpy(host, device, bytes);
+    }
+    std::string error() const { return {}; }
+    void launch(const BatchView& v, const BatchCollisionView& c, std::uint32_t) {
+        run_systems(v, c, threads);
+    }
+    void host_is_stale(void* host, std::size_t bytes) { std::memset(host, 0xff, bytes); }
+};
+
+} // namespace
+
+void BatchCollisions::emulate_device() {
+    if (resident_) {
+        throw Error("emulate_device() inside advance()");
+    }
+    residence_ = std::make_unique<ResidentBatch<EmulatedMemory>>(EmulatedMemory{threads_});
+}
+
+void BatchCollisions::run_kernels() {
+    if (residence_) {
+        if (const std::string error = residence_->run(); !error.empty()) {
+            throw Error("the " + std::string(to_string(backend_)) + " back end failed: " + error);
+        }
+        std::fill(host_stale_.begin(), host_stale_.end(), std::uint8_t{1});
+        return;
+    }
+    run_systems(engine_.view(), collision_view(), threads_);
+}
+
+void BatchCollisions::host_current(std::uint32_t k) const {
+    if (!resident_ || host_stale_[k] == 0) {
+        return;
+    }
+    if (const std::string error = residence_->download_system(k); !error.empty()) {
+        throw Error("the " + std::string(to_string(backend_)) + " back end failed to copy system " +
+                    std::to_string(k) + " back: " + error);
+    }
+    host_stale_[k] = 0;
+}
+
+void BatchCollisions::measure_energy(std::uint32_t k) {
+    measure_system_energy(engine_.view(), collision_view(), k);
+}
+
 double BatchCollisions::rounding_work(std::uint32_t k) const {
+    host_current(k);
     double monomers = 0.0;
     for (std::uint32_t i = engine_.first_monomer(k); i < engine_.first_monomer(k + 1); ++i) {
         monomers += rounding_work_[i];
@@ -258,10 +358,14 @@ double BatchCollisions::rounding_work(std::uint32_t k) const {
 }
 
 void BatchCollisions::fold_rounding_work(std::uint32_t k) {
-    rounding_folded_[k] = rounding_work(k);
-    for (std::uint32_t i = engine_.first_monomer(k); i < engine_.first_monomer(k + 1); ++i) {
-        rounding_work_[i] = 0.0;
-    }
+    // The kernels summed the monomers' W at this check and restarted them.
+    BatchCollisionState& st = state_[k];
+    rounding_folded_[k] = rounding_folded_[k] + st.monomer_rounding_work_erg;
+    st.monomer_rounding_work_erg = 0.0;
+}
+
+double BatchCollisions::paused_rounding_work(std::uint32_t k) const {
+    return rounding_folded_[k] + state_[k].monomer_rounding_work_erg;
 }
 
 bool BatchCollisions::relaxation_settled(std::uint32_t k) {
@@ -270,6 +374,7 @@ bool BatchCollisions::relaxation_settled(std::uint32_t k) {
         return false;
     }
     // relax()'s rule on the CPU path, at the same steps (every 1024).
+    host_current(k);
     BatchRelaxRule& rule = relax_rule_[k];
     const std::uint64_t step = state_[k].step;
     const std::uint64_t signature = contact_graph_signature(engine_.contacts(k));
@@ -283,6 +388,7 @@ bool BatchCollisions::relaxation_settled(std::uint32_t k) {
 }
 
 BatchCollisionRun BatchCollisions::snapshot(std::uint32_t k) const {
+    host_current(k);
     BatchCollisionRun run = runs_[k];
     run.steps = state_[k].step;
     run.particles = engine_.particles(k);
@@ -294,26 +400,67 @@ BatchCollisionRun BatchCollisions::snapshot(std::uint32_t k) const {
 }
 
 EnergyBreakdown BatchCollisions::energy(std::uint32_t k) const {
-    return energy_breakdown(engine_.particles(k), engine_.coefficients(k), engine_.contacts(k));
+    const double* parts = state_[k].energy_parts;
+    EnergyBreakdown e;
+    e.translational_erg = parts[batch_translational];
+    e.rotational_erg = parts[batch_rotational];
+    e.vdw_erg = parts[batch_vdw];
+    e.vdw_magnitude_erg = parts[batch_vdw_magnitude];
+    e.spring_unloading_erg = parts[batch_spring_unloading];
+    // spring_erg (|F_el| δ/2) is not E_low's: the engine keeps no |F_el|.
+    return e;
 }
 
 void BatchCollisions::advance(std::uint64_t max_steps) {
     for (std::uint32_t k = 0; k < size(); ++k) {
         BatchCollisionState& st = state_[k];
-        st.limit = max_steps > std::numeric_limits<std::uint64_t>::max() - st.step
+        // A run the host ended (a failed energy check, a stop) keeps its
+        // system as it ended: never stepped again.
+        st.limit = ended(k) ? st.step
+                   : max_steps > std::numeric_limits<std::uint64_t>::max() - st.step
                        ? std::numeric_limits<std::uint64_t>::max()
                        : st.step + max_steps;
     }
-    while (true) {
-        bool any = false;
+    const auto any_runs = [&] {
         for (std::uint32_t k = 0; k < size(); ++k) {
-            any = any || (!ended(k) && batch_collision_runs(state_[k]));
+            if (!ended(k) && batch_collision_runs(state_[k])) {
+                return true;
+            }
         }
-        if (!any) {
-            break;
+        return false;
+    };
+    if (!any_runs()) {
+        return;
+    }
+    if (residence_) {
+        // The batch lives in the residence for the whole call; every way out
+        // brings it back (on an exception too, so that the host's arrays are
+        // never left poisoned or behind).
+        if (const std::string error =
+                residence_->upload(engine_.view(), collision_view(), engine_.monomers());
+            !error.empty()) {
+            throw Error("the " + std::string(to_string(backend_)) +
+                        " back end failed to take the batch: " + error);
         }
+        resident_ = true;
+        host_stale_.assign(size(), std::uint8_t{1});
+    }
+    struct Return {
+        BatchCollisions& batch;
+        ~Return() noexcept(false) {
+            if (!batch.resident_) {
+                return;
+            }
+            batch.resident_ = false;
+            const std::string error = batch.residence_->download();
+            if (!error.empty() && std::uncaught_exceptions() == 0) {
+                throw Error("the " + std::string(to_string(batch.backend_)) +
+                            " back end failed to give the batch back: " + error);
+            }
+        }
+    } bring_back{*this};
+    while (any_runs()) {
         run_kernels();
-        compute_energies();
         for (std::uint32_t k = 0; k < size(); ++k) {
             if (!ended(k)) {
                 judge(k);
@@ -329,39 +476,6 @@ void BatchCollisions::set_threads(int threads) {
     threads_ = threads;
 }
 
-void BatchCollisions::compute_energies() {
-    std::vector<std::uint32_t> due;
-    for (std::uint32_t k = 0; k < size(); ++k) {
-        const BatchCollisionState& st = state_[k];
-        // What judge() checks: every energy check due (whatever else ended
-        // the step, but a failure found on the device), and every settled end.
-        const bool failed =
-            st.outcome == batch_failed_overlap || st.outcome == batch_failed_not_finite;
-        if (!ended(k) && !failed && (st.energy_due != 0u || st.outcome == batch_settled)) {
-            due.push_back(k);
-        }
-    }
-    energy_now_.resize(size());
-    std::vector<std::exception_ptr> errors(due.size());
-    const auto count = static_cast<std::ptrdiff_t>(due.size());
-#if DUSTGROW_HAVE_OPENMP
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_) if (threads_ > 1 && count > 1)
-#endif
-    for (std::ptrdiff_t d = 0; d < count; ++d) {
-        try {
-            energy_now_[due[static_cast<std::size_t>(d)]] =
-                energy(due[static_cast<std::size_t>(d)]);
-        } catch (...) {
-            errors[static_cast<std::size_t>(d)] = std::current_exception();
-        }
-    }
-    for (const std::exception_ptr& e : errors) {
-        if (e) {
-            std::rethrow_exception(e);
-        }
-    }
-}
-
 void BatchCollisions::judge(std::uint32_t k) {
     BatchCollisionState& st = state_[k];
     BatchCollisionRun& run = runs_[k];
@@ -374,6 +488,7 @@ void BatchCollisions::judge(std::uint32_t k) {
                     " contacts at once, more than the engine's history table holds");
     }
     if (st.outcome == batch_failed_overlap) {
+        host_current(k);
         const ParticleState p = engine_.particles(k);
         for (const Contact& c : engine_.contacts(k)) {
             const double overlap = p.radius_cm[c.a] + p.radius_cm[c.b] - c.distance_cm;
@@ -397,8 +512,8 @@ void BatchCollisions::judge(std::uint32_t k) {
     if (st.energy_due != 0u) {
         st.energy_due = 0u;
         fold_rounding_work(k);
-        watch_[k].set_rounding_work(rounding_work(k));
-        if (std::string failure = watch_[k].check_energy(energy_now_[k]); !failure.empty()) {
+        watch_[k].set_rounding_work(paused_rounding_work(k));
+        if (std::string failure = watch_[k].check_energy(energy(k)); !failure.empty()) {
             run.end = BatchRunEnd::failed;
             run.failure = at + failure;
             run.steps = st.step;
@@ -434,8 +549,9 @@ void BatchCollisions::finish(std::uint32_t k) {
     BatchCollisionRun& run = runs_[k];
     run.steps = st.step;
     FailureWatch& watch = watch_[k];
-    watch.set_rounding_work(rounding_work(k));
-    if (std::string failure = watch.check_energy(energy_now_[k]); !failure.empty()) {
+    host_current(k);
+    watch.set_rounding_work(paused_rounding_work(k));
+    if (std::string failure = watch.check_energy(energy(k)); !failure.empty()) {
         run.end = BatchRunEnd::failed;
         run.failure = "end: " + failure;
         return;
@@ -463,9 +579,8 @@ void BatchCollisions::finish(std::uint32_t k) {
 }
 
 #if !DUSTGROW_BATCH_CUDA
-std::string cuda_collision_steps(const BatchView&, const BatchCollisionView&, std::uint32_t,
-                                 unsigned) {
-    return "this dustgrow was built without CUDA";
+std::unique_ptr<BatchResidence> cuda_residence(unsigned) {
+    return nullptr;
 }
 #endif
 

@@ -7,6 +7,7 @@
 // host's where a GPU is present and is a clear error where it is not.
 #include "dustgrow/core/error.hpp"
 #include "dustgrow/core/random.hpp"
+#include "dustgrow/dem/system.hpp"
 #include "dustgrow/growth/batch_collisions.hpp"
 #include "dustgrow/growth/sampling.hpp"
 #include "dustgrow/physics/stiffness.hpp"
@@ -84,9 +85,9 @@ TEST(BatchCollisions, EachCollisionInABatchIsTheCollisionAloneForAnySplitOfTheSt
     EXPECT_GE(missed, 5);
     EXPECT_GE(failed, 3);
     EXPECT_GE(early, 2);
-    // Batches of 7 (with B systems added in reverse) and of 64 (its energy
-    // checks on 2 threads), advanced in chunks of 1, 37 and 1000 steps: every
-    // collision as alone.
+    // Batches of 7 (with B systems added in reverse) and of 64 (its systems
+    // stepped and their energies computed on 2 threads), advanced in chunks of 1, 37 and 1000
+    // steps: every collision as alone.
     for (const std::uint64_t chunk : {std::uint64_t{1}, std::uint64_t{37}, std::uint64_t{1000}}) {
         for (const std::size_t b : {std::size_t{7}, std::size_t{64}}) {
             if (chunk == 1 && b == 64) {
@@ -119,6 +120,48 @@ TEST(BatchCollisions, EachCollisionInABatchIsTheCollisionAloneForAnySplitOfTheSt
             }
         }
     }
+}
+
+// E_low on the engine (batch_monomer_energy(): its own association and
+// portable_log()) against the CPU path's energy_breakdown() with glibc's log,
+// on every scene (both radius distributions, the cut-off with the exact
+// projectile, contacts at the start) and after a few hundred steps.
+TEST(BatchCollisions, TheEnginesELowIsTheCpuPathsToRoundOff) {
+    const std::vector<BatchCollisionSetup> all = scenes(64);
+    int with_contacts = 0;
+    int culled = 0;
+    for (std::size_t k = 0; k < all.size(); ++k) {
+        SCOPED_TRACE("scene " + std::to_string(k));
+        BatchCollisions batch;
+        batch.add(all[k]);
+        for (const std::uint64_t steps : {std::uint64_t{0}, std::uint64_t{300}}) {
+            if (steps != 0) {
+                batch.advance(steps);
+                if (batch.ended(0)) {
+                    break;
+                }
+            }
+            const BatchCollisionRun now = batch.snapshot(0);
+            const EnergyBreakdown cpu =
+                energy_breakdown(now.particles, all[k].coefficients, now.contacts);
+            // The engine's E_low at this state: its start (steps 0), or what
+            // the watch judged at the pause the step limit made (a fresh batch
+            // started from this state measures it).
+            BatchCollisionSetup again = all[k];
+            again.particles = now.particles;
+            BatchCollisions fresh;
+            fresh.add(again);
+            const double engine = fresh.snapshot(0).energy.start_erg;
+            const double scale = cpu.lower_bound_magnitude();
+            EXPECT_NEAR(engine, cpu.lower_bound(), 1e-14 * scale)
+                << "after " << steps << " steps; E_low " << cpu.lower_bound() << ", its scale "
+                << scale;
+            with_contacts += now.contacts.empty() ? 0 : 1;
+            culled += all[k].coefficients.vdw_cutoff_radii > 0.0 ? 1 : 0;
+        }
+    }
+    EXPECT_GE(with_contacts, 10);
+    EXPECT_GE(culled, 10);
 }
 
 TEST(BatchCollisions, EventsAreNamedAsOnTheCpuPath) {
@@ -183,6 +226,113 @@ TEST(BatchCollisions, EventsAreNamedAsOnTheCpuPath) {
     ASSERT_TRUE(stopping.ended(0));
     EXPECT_EQ(stopping.run(0).end, BatchRunEnd::stopped);
     EXPECT_EQ(stopping.run(0).steps, batch_energy_check_every);
+}
+
+// The batch resident elsewhere for a whole advance() (the cuda back end's
+// device copy, ResidentBatch), emulated in host memory with the host's arrays
+// poisoned while the copy is ahead of them: every collision's run, a
+// relaxation's checkpoints at its energy checks, its early end and its stop
+// are the host loop's bit for bit, so no host read misses a download.
+TEST(BatchCollisions, ABatchResidentForAWholeAdvanceGivesTheHostsBits) {
+    const std::vector<BatchCollisionSetup> all = scenes(24);
+    const auto run_all = [&](bool resident, std::uint64_t chunk) {
+        BatchCollisions batch;
+        if (resident) {
+            batch.emulate_device();
+        }
+        for (const BatchCollisionSetup& s : all) {
+            batch.add(s);
+        }
+        for (std::uint64_t rounds = 0; batch.running() > 0; ++rounds) {
+            batch.advance(chunk);
+            EXPECT_LT(rounds, 10'000'000u);
+        }
+        std::vector<BatchCollisionRun> runs;
+        for (std::uint32_t k = 0; k < batch.size(); ++k) {
+            runs.push_back(batch.run(k));
+        }
+        return runs;
+    };
+    const std::vector<BatchCollisionRun> host = run_all(false, 5000);
+    for (const std::uint64_t chunk : {std::uint64_t{37}, std::uint64_t{5000}}) {
+        const std::vector<BatchCollisionRun> resident = run_all(true, chunk);
+        for (std::size_t k = 0; k < all.size(); ++k) {
+            expect_same(host[k], resident[k],
+                        "chunk " + std::to_string(chunk) + ", collision " + std::to_string(k));
+        }
+    }
+    // Relaxations of the settled ends: a checkpoint (snapshot) at every
+    // energy check, half of them stopped at their third check, the early end
+    // rule on for the others.
+    struct Relaxed {
+        std::vector<BatchCollisionRun> runs;
+        std::vector<std::vector<BatchCollisionRun>> checkpoints;
+    };
+    const auto relax_all = [&](bool resident) {
+        BatchCollisions batch;
+        if (resident) {
+            batch.emulate_device();
+        }
+        Relaxed out;
+        std::vector<std::uint32_t> from;
+        for (std::size_t k = 0; k < all.size(); ++k) {
+            if (host[k].end == BatchRunEnd::settled) {
+                from.push_back(static_cast<std::uint32_t>(k));
+            }
+        }
+        out.checkpoints.resize(from.size());
+        for (std::size_t r = 0; r < from.size(); ++r) {
+            BatchCollisionSetup relax = all[from[r]];
+            relax.relaxation = true;
+            relax.particles = host[from[r]].particles;
+            relax.settle_steps = 6000;
+            relax.physics.settle_energy_fraction = r % 2 == 0 ? 0.0 : 100.0;
+            relax.physics.stable_time_s = 1024 * relax.dt_s;
+            std::vector<BatchCollisionRun>* checkpoints = &out.checkpoints[r];
+            const bool stops = r % 2 == 0;
+            batch.add(
+                relax, [checkpoints, stops] { return stops && checkpoints->size() >= 3; },
+                [checkpoints](const BatchCollisions& b, std::uint32_t k) {
+                    checkpoints->push_back(b.snapshot(k));
+                });
+        }
+        while (batch.running() > 0) {
+            batch.advance(3000);
+        }
+        for (std::uint32_t k = 0; k < batch.size(); ++k) {
+            out.runs.push_back(batch.run(k));
+        }
+        return out;
+    };
+    const Relaxed on_host = relax_all(false);
+    const Relaxed resident = relax_all(true);
+    ASSERT_GE(on_host.runs.size(), 8u);
+    int stopped = 0;
+    int early = 0;
+    int checkpoints = 0;
+    for (std::size_t r = 0; r < on_host.runs.size(); ++r) {
+        const std::string what = "relaxation " + std::to_string(r);
+        expect_same(on_host.runs[r], resident.runs[r], what);
+        EXPECT_EQ(std::memcmp(&on_host.runs[r].energy.rounding_work_erg,
+                              &resident.runs[r].energy.rounding_work_erg, sizeof(double)),
+                  0)
+            << what;
+        stopped += on_host.runs[r].end == BatchRunEnd::stopped ? 1 : 0;
+        early += on_host.runs[r].settled_early ? 1 : 0;
+        ASSERT_EQ(on_host.checkpoints[r].size(), resident.checkpoints[r].size()) << what;
+        for (std::size_t c = 0; c < on_host.checkpoints[r].size(); ++c) {
+            expect_same(on_host.checkpoints[r][c], resident.checkpoints[r][c],
+                        what + ", checkpoint " + std::to_string(c));
+            EXPECT_EQ(std::memcmp(&on_host.checkpoints[r][c].energy.rounding_work_erg,
+                                  &resident.checkpoints[r][c].energy.rounding_work_erg,
+                                  sizeof(double)),
+                      0);
+            ++checkpoints;
+        }
+    }
+    EXPECT_GE(stopped, 4);
+    EXPECT_GE(early, 1);
+    EXPECT_GE(checkpoints, 16);
 }
 
 TEST(BatchCollisions, CudaBackEndEqualsTheHostOrSaysWhatIsMissing) {

@@ -45,6 +45,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -310,14 +311,25 @@ int main(int argc, char** argv) {
                     where = k;
                 }
             } else {
-                BatchCollisions device(BatchBackend::cuda);
-                for (const BatchCollisionSetup& setup : all) {
-                    device.add(setup);
-                }
-                device.advance(std::numeric_limits<std::uint64_t>::max());
-                for (std::uint32_t k = 0; k < all.size() && difference.empty(); ++k) {
-                    difference = run_difference(host.run(k), device.run(k));
-                    where = k;
+                // The kernel with the systems in shared memory (the default
+                // at these sizes), then the one reading global memory only.
+                for (const bool global : {false, true}) {
+                    if (global) {
+                        setenv("DUSTGROW_CUDA_GLOBAL_MEMORY", "1", 1);
+                    }
+                    BatchCollisions device(BatchBackend::cuda);
+                    for (const BatchCollisionSetup& setup : all) {
+                        device.add(setup);
+                    }
+                    device.advance(std::numeric_limits<std::uint64_t>::max());
+                    unsetenv("DUSTGROW_CUDA_GLOBAL_MEMORY");
+                    for (std::uint32_t k = 0; k < all.size() && difference.empty(); ++k) {
+                        difference = run_difference(host.run(k), device.run(k));
+                        if (!difference.empty() && global) {
+                            difference += " (global memory)";
+                        }
+                        where = k;
+                    }
                 }
             }
         } catch (const std::exception& e) {
@@ -399,12 +411,10 @@ int main(int argc, char** argv) {
     // Benchmark: system-steps per second.
     std::ostringstream json;
     std::ostringstream table;
-    // The last column: the host's energy checks (E_low of each system every
-    // 1024 of its steps, on one thread) against the CUDA back end's own time
-    // for those steps — above 1 the host, not the GPU, sets the pace.
-    table << "| N | B | CPU System (1 core) | host batch | CUDA batch | CUDA / CPU | host checks "
-             "(1 thread) / CUDA |\n"
-          << "|---|---|---|---|---|---|---|\n";
+    // (E_low of the energy checks is computed on the device since it has its
+    // own logarithm, portable_log(): no host column for it.)
+    table << "| N | B | CPU System (1 core) | host batch | CUDA batch | CUDA / CPU |\n"
+          << "|---|---|---|---|---|---|\n";
     json << "[";
     bool first_row = true;
     const std::vector<std::size_t> sizes =
@@ -415,7 +425,6 @@ int main(int argc, char** argv) {
     for (const std::size_t n : sizes) {
         const System0 one = cluster(n, 7, false, 0.0);
         double cpu_rate = 0.0;
-        double check_s = 0.0; // one energy check of one system on the host
         {
             System system(one.state, one.coefficients, one.dt_s);
             std::uint64_t steps = 0;
@@ -427,17 +436,6 @@ int main(int argc, char** argv) {
                 steps += 10;
             }
             cpu_rate = static_cast<double>(steps) / seconds(start);
-            std::uint64_t checks = 0;
-            double sink = 0.0;
-            const Clock::time_point check_start = Clock::now();
-            while (seconds(check_start) < budget_s || checks == 0) {
-                sink += system.energy().lower_bound();
-                ++checks;
-            }
-            check_s = seconds(check_start) / static_cast<double>(checks);
-            if (!std::isfinite(sink)) {
-                std::fprintf(stderr, "dustgrow_gpu_check: E_low is not finite\n");
-            }
         }
         for (const std::uint32_t b : batches) {
             std::vector<System0> systems(b, one);
@@ -479,22 +477,81 @@ int main(int argc, char** argv) {
                 return rate > 0.0 ? std::string(text) : std::string("—");
             };
             char ratio[32] = "—";
-            char checks[32] = "—";
             if (cuda_rate > 0.0) {
                 std::snprintf(ratio, sizeof ratio, "%.3g×", cuda_rate / cpu_rate);
-                // b checks per 1024 steps of b systems, which take 1024 b / rate.
-                std::snprintf(checks, sizeof checks, "%.3g", check_s * cuda_rate / 1024.0);
             }
             table << "| " << n << " | " << b << " | " << cell(cpu_rate) << " | " << cell(host_rate)
-                  << " | " << cell(cuda_rate) << " | " << ratio << " | " << checks << " |\n";
+                  << " | " << cell(cuda_rate) << " | " << ratio << " |\n";
             json << (first_row ? "" : ",") << "\n {\"n\": " << n << ", \"b\": " << b
                  << ", \"cpu_system_steps_per_s\": " << cpu_rate
                  << ", \"host_system_steps_per_s\": " << host_rate
-                 << ", \"cuda_system_steps_per_s\": " << cuda_rate
-                 << ", \"host_energy_check_s\": " << check_s << "}";
+                 << ", \"cuda_system_steps_per_s\": " << cuda_rate << "}";
             first_row = false;
         }
     }
+    // Whole placed collisions (the events, E_low on the engine, the batch
+    // resident for each advance): B copies of one N-monomer collision with
+    // a long settle window, 4096 steps each, host (B = 1) against CUDA.
+    std::ostringstream collisions;
+    collisions << "\n\nPlaced collisions (BatchCollisions: events and energy checks on the "
+                  "engine), system-steps per second:\n\n"
+               << "| N | B | host batch | CUDA batch | CUDA / host |\n|---|---|---|---|---|\n";
+    std::ostringstream collisions_json;
+    const std::vector<std::size_t> collision_sizes =
+        quick ? std::vector<std::size_t>{12} : std::vector<std::size_t>{30, 100, 300};
+    const std::vector<std::uint32_t> collision_batches =
+        quick ? std::vector<std::uint32_t>{1, 4} : std::vector<std::uint32_t>{1, 256, 2048};
+    const auto collision_rate = [](BatchBackend backend, const BatchCollisionSetup& one,
+                                   std::uint32_t b, std::uint64_t steps) {
+        BatchCollisions batch(backend);
+        for (std::uint32_t k = 0; k < b; ++k) {
+            batch.add(one);
+        }
+        const Clock::time_point start = Clock::now();
+        batch.advance(steps);
+        double taken = 0.0;
+        for (std::uint32_t k = 0; k < b; ++k) {
+            taken += static_cast<double>(batch.steps(k));
+        }
+        return taken / seconds(start);
+    };
+    double host_collision_rate = 0.0;
+    for (const std::size_t n : collision_sizes) {
+        PhysicsParameters physics = paper_profile();
+        BatchCollisionSetup one = testing::placed(5, n, 10.0, testing::Aim::at_target, physics);
+        one.settle_steps = std::numeric_limits<std::uint64_t>::max() / 4;
+        one.approach_steps = std::numeric_limits<std::uint64_t>::max() / 4;
+        const std::uint64_t steps = quick ? 1024 : 4096;
+        for (const std::uint32_t b : collision_batches) {
+            double host_rate = 0.0;
+            if (b == 1) {
+                host_rate = collision_rate(BatchBackend::host, one, 1, steps);
+                host_collision_rate = host_rate;
+            }
+            double cuda_rate = 0.0;
+            if (!host_only) {
+                try {
+                    cuda_rate = collision_rate(BatchBackend::cuda, one, b, steps);
+                } catch (const std::exception& e) {
+                    std::fprintf(stderr, "CUDA collisions: %s\n", e.what());
+                    return 1;
+                }
+            }
+            const auto text = [](double value, const char* unit) {
+                char cell[40];
+                std::snprintf(cell, sizeof cell, "%.3g%s", value, unit);
+                return value > 0.0 ? std::string(cell) : std::string("—");
+            };
+            collisions << "| " << n << " | " << b << " | " << text(host_rate, "") << " | "
+                       << text(cuda_rate, "") << " | " << text(cuda_rate / host_collision_rate, "×")
+                       << " |\n";
+            collisions_json << (collisions_json.tellp() > 0 ? "," : "") << "\n {\"n\": " << n
+                            << ", \"b\": " << b << ", \"host_collision_steps_per_s\": " << host_rate
+                            << ", \"cuda_collision_steps_per_s\": " << cuda_rate << "}";
+        }
+    }
+    table << collisions.str();
+    json << ",\n {\"placed_collisions\": [" << collisions_json.str() << "\n ]}";
     json << "\n]\n";
     std::ofstream(out + "/benchmark.json") << json.str();
     const std::string heading =

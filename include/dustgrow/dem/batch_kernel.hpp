@@ -70,6 +70,17 @@ DUSTGROW_HD inline MonomerKinematics batch_kinematics(const BatchView& v, std::u
             v.mass_g[i]};
 }
 
+/// Where batch_monomer_forces() reads the monomers' kinematics: the view
+/// itself (the host back end; the device's global memory). The CUDA back end
+/// passes a block's copy of its system in shared memory instead, the same
+/// values, so the same bits.
+struct BatchViewKinematics {
+    const BatchView* v;
+    DUSTGROW_HD MonomerKinematics operator()(std::uint32_t j) const {
+        return batch_kinematics(*v, j);
+    }
+};
+
 /// Half a kick of monomer i (System::half_kick()'s expressions).
 DUSTGROW_HD inline void batch_half_kick(const BatchView& v, std::uint32_t i) {
     const double linear = v.kick_linear[i];
@@ -94,8 +105,9 @@ DUSTGROW_HD inline void batch_drift(const BatchView& v, std::uint32_t s, std::ui
 /// the system's other monomers in ascending order (see the file's comment).
 /// The van der Waals cut-off (vdw_cutoff_radii > 0) culls a pair beyond it
 /// unless one of its monomers is the exact one, as the CPU loop does.
+template <class Kinematics>
 DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s, std::uint32_t i,
-                                             BatchHistory history) {
+                                             BatchHistory history, const Kinematics& kinematics) {
     const std::uint32_t begin = v.offset[s];
     const std::uint32_t end = v.offset[s + 1];
     const PairCoefficients& c = v.coefficients[s];
@@ -107,7 +119,7 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
     const bool culled = c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0;
     const std::uint32_t exact =
         c.exact_index == no_exact_index ? no_exact_index : begin + c.exact_index;
-    const MonomerKinematics me = batch_kinematics(v, i);
+    const MonomerKinematics me = kinematics(i);
     Vec3 force;
     Vec3 torque;
     std::uint32_t contacts = 0;
@@ -115,7 +127,7 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
         if (j == i) {
             continue;
         }
-        const MonomerKinematics other = batch_kinematics(v, j);
+        const MonomerKinematics other = kinematics(j);
         const bool first = i < j; // i is the pair's a
         const MonomerKinematics& a = first ? me : other;
         const MonomerKinematics& b = first ? other : me;
@@ -165,6 +177,12 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
     v.tx[i] = torque.x;
     v.ty[i] = torque.y;
     v.tz[i] = torque.z;
+}
+
+/// batch_monomer_forces() reading the view.
+DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s, std::uint32_t i,
+                                             BatchHistory history) {
+    batch_monomer_forces(v, s, i, history, BatchViewKinematics{&v});
 }
 
 } // namespace dustgrow

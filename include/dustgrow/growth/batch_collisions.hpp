@@ -12,17 +12,20 @@
 /// Determinism: a collision's run depends only on its own setup, never on
 /// which collisions share the batch, on their number, on how many steps each
 /// advance() takes, or on the back end (the CUDA kernels run the same source
-/// without FMA contraction, and E_low is computed on the host).
+/// without FMA contraction, E_low's included, whose logarithm is
+/// portable_log(), never a library's).
 
 #include "dustgrow/dem/batch_engine.hpp"
 #include "dustgrow/dem/particles.hpp"
 #include "dustgrow/growth/batch_backend.hpp"
 #include "dustgrow/growth/batch_events.hpp"
+#include "dustgrow/growth/batch_residence.hpp"
 #include "dustgrow/growth/failure_watch.hpp"
 #include "dustgrow/physics/parameters.hpp"
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -103,10 +106,17 @@ public:
     std::uint32_t running() const;
 
     /// Advances every collision still running by at most `max_steps` steps, or
-    /// to its end.
+    /// to its end. On the cuda back end the batch lives on the device for the
+    /// whole call (batch_residence.hpp); between calls the host holds it.
     void advance(std::uint64_t max_steps);
-    /// Host threads for the energy checks (E_low of each system that pauses,
-    /// all pairs; each system's alone, so the same bits for any count).
+    /// For tests: the host back end's kernels run on a copy of the batch kept
+    /// as the cuda back end keeps the device's (ResidentBatch over host
+    /// memory), the host's arrays poisoned whenever that copy is ahead, so
+    /// that a host read the residence did not make current is seen.
+    void emulate_device();
+    /// Host threads of the host back end (the systems stepped and their E_low
+    /// computed a system per thread; each system's alone, so the same bits
+    /// for any count). The cuda back end's host work is serial.
     void set_threads(int threads);
 
     /// Drops the collisions whose `keep` entry is false (taking their runs
@@ -129,26 +139,39 @@ private:
     BatchCollisionView collision_view();
     /// Steps the running systems until each needs the host (host or GPU).
     void run_kernels();
+    /// Makes the host's copy of system k's arrays current (a download from
+    /// the residence, while the batch lives there and k has moved since).
+    void host_current(std::uint32_t k) const;
     /// The host's part after the kernels: failures, energy checks, stops, ends.
     void judge(std::uint32_t k);
     void finish(std::uint32_t k);
     /// W of run k: what earlier energy checks added up, plus the monomers' since.
     double rounding_work(std::uint32_t k) const;
-    /// E_low's parts of every run that needs them after the kernels (an
-    /// energy check or its end), into energy_now_, on threads_ threads.
-    void compute_energies();
-    /// At an energy check: the monomers' W into the run's, theirs restarted
-    /// (so a relaxation resumed at a check adds up as an uninterrupted one).
+    /// E_low's parts of system k now (the kernels' batch_monomer_energy() on
+    /// the host), into its state.
+    void measure_energy(std::uint32_t k);
+    /// At an energy check: the monomers' W (summed and restarted by the
+    /// kernels) into the run's (so a relaxation resumed at a check adds up as
+    /// an uninterrupted one).
     void fold_rounding_work(std::uint32_t k);
+    /// W of run k where it paused for the host (the kernels' sum of its
+    /// monomers then): rounding_work(k) without reading the monomers.
+    double paused_rounding_work(std::uint32_t k) const;
     /// A relaxation's early end rule at an energy check: whether it has settled.
     bool relaxation_settled(std::uint32_t k);
+    /// E_low's parts of system k where it last paused (its state's energy_parts).
     EnergyBreakdown energy(std::uint32_t k) const;
 
     BatchBackend backend_;
     BatchEngine engine_;
+    /// Where the batch lives during advance() (cuda, or emulate_device()).
+    std::unique_ptr<BatchResidence> residence_;
+    bool resident_ = false;                        ///< inside advance(), with a residence
+    mutable std::vector<std::uint8_t> host_stale_; ///< per system, while resident_
     std::vector<BatchCollisionState> state_;
     AlignedVector drift_error_x_, drift_error_y_, drift_error_z_, work_old_, kinetic_,
         rounding_work_;
+    AlignedVector monomer_energy_[batch_energy_parts];
     std::vector<FailureWatch> watch_;
     std::vector<BatchCollisionRun> runs_;
     std::vector<std::function<bool()>> stop_;
@@ -162,15 +185,14 @@ private:
         std::uint64_t stable_steps = 0;
     };
     std::vector<RelaxLimits> relax_limits_;
-    std::vector<EnergyBreakdown> energy_now_; ///< per run, from compute_energies()
     int threads_ = 1;
 };
 
-/// The CUDA back end's part (src/cuda/batch_engine.cu, built with nvcc):
-/// steps every system of the views while batch_collision_runs() holds for it,
-/// on the GPU (one block of `threads_per_block` threads per system), copying
-/// the batch in and out. Returns empty, or CUDA's error text.
-std::string cuda_collision_steps(const BatchView& host, const BatchCollisionView& collisions,
-                                 std::uint32_t monomers, unsigned threads_per_block = 128);
+/// The CUDA back end's part (src/cuda/batch_engine.cu, built with nvcc): the
+/// batch resident in the current device's memory, whose run() steps every
+/// system while batch_collision_runs() holds for it (one block of
+/// `threads_per_block` threads per system) and then computes E_low's parts
+/// where wanted. Without CUDA: empty.
+std::unique_ptr<BatchResidence> cuda_residence(unsigned threads_per_block);
 
 } // namespace dustgrow

@@ -11,8 +11,9 @@
 ///   1. an overlap above ½ r_min of any pair in contact: a failure;
 ///   2. every 64 steps, a position, velocity or spin that is not finite: a failure;
 ///   3. every 1024 steps the energy rule (E_low against its running minimum):
-///      the system pauses (`energy_due`) and the host judges it, with glibc's
-///      log in the van der Waals potential (never the device's);
+///      the system pauses (`energy_due`) with E_low's parts computed where it
+///      ran (batch_monomer_energy(), with portable_log(), so the host and the
+///      GPU give the same bits) and the host judges them;
 ///   4. the early end rule (settling.hpp's SettleRule, where enabled);
 ///   5. the projectile's first contact, then the settle window (or the early
 ///      end) closing: the run has settled;
@@ -30,7 +31,10 @@
 /// created (failure_watch.hpp), is added up per monomer over the steps and,
 /// at each energy check, summed over monomers into the run's total, the
 /// monomers' sums restarting (so a relaxation resumed at a check adds up as
-/// an uninterrupted one; the CPU path sums over monomers each step); the contact graph's change
+/// an uninterrupted one; the CPU path sums over monomers each step); E_low's
+/// parts are summed per monomer over its pairs with later monomers, then over
+/// monomers (the CPU path: over all pairs in one sum), with portable_log()
+/// for glibc's log; the contact graph's change
 /// (the early end rule) is seen per monomer, as a change of its partners between two evaluations,
 /// instead of as a change of the list's hash.
 
@@ -88,6 +92,23 @@ struct BatchCollisionState {
     std::uint32_t overlap_seen = 0;
     std::uint32_t not_finite_seen = 0;
     std::uint32_t graph_changed = 0;
+    /// E_low's parts where the system paused for the host (an energy check
+    /// or its end: batch_energy_wanted()), indexed by BatchEnergyPart.
+    double energy_parts[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    /// W of the monomers at that pause, summed in their order from +0
+    /// (batch_system_rounding_work()); at an energy check the monomers' sums
+    /// restart there, and the host adds this to the run's total.
+    double monomer_rounding_work_erg = 0.0;
+};
+
+/// E_low's parts (EnergyBreakdown's fields of the same names).
+enum BatchEnergyPart : std::uint32_t {
+    batch_translational = 0,    ///< Σ ½ m v²
+    batch_rotational = 1,       ///< Σ ½ I ω²
+    batch_vdw = 2,              ///< Σ over pairs of U (the cut-off's where it applies)
+    batch_vdw_magnitude = 3,    ///< Σ over pairs of the magnitudes of U's parts
+    batch_spring_unloading = 4, ///< Σ over contacts of k_out δ²/4
+    batch_energy_parts = 5,
 };
 
 /// The collision layer's arrays beside a BatchView: per system its state,
@@ -98,6 +119,9 @@ struct BatchCollisionView {
     double* work_old = nullptr;      ///< F_old · e of the step in progress
     double* kinetic = nullptr;       ///< m v² + I ω² at the half step
     double* rounding_work = nullptr; ///< W of the monomer, added up since launch
+    /// Per part (BatchEnergyPart), the monomer's share of E_low (scratch of
+    /// batch_monomer_energy(), summed by batch_system_energy_part()).
+    double* monomer_energy[batch_energy_parts] = {nullptr, nullptr, nullptr, nullptr, nullptr};
 };
 
 /// Checks 2 and 6 come every this many steps; check 3 every 1024.
@@ -276,6 +300,97 @@ DUSTGROW_HD inline void batch_collision_events(const BatchView& v, const BatchCo
         if (distance > st.miss_distance_cm || step >= st.approach_steps) {
             st.outcome = batch_missed;
         }
+    }
+}
+
+/// Whether the host needs system s's E_low where it paused: an energy check
+/// is due or the run has settled (its end's check), and no failure was
+/// found on the device (the host then ends the run without E_low).
+DUSTGROW_HD inline bool batch_energy_wanted(const BatchCollisionState& st) {
+    const bool failed = st.outcome == batch_failed_overlap || st.outcome == batch_failed_not_finite;
+    return !failed && (st.energy_due != 0u || st.outcome == batch_settled);
+}
+
+/// Monomer i's shares of system s's E_low, into c.monomer_energy: its kinetic
+/// energies, the van der Waals energy of its pairs (i, j) with j > i (the
+/// cut-off's potential where it applies, as energy_breakdown() on the CPU
+/// path) and the unloading springs of its contacts at the last force
+/// evaluation with partners j > i; each summed over j ascending from +0.
+/// The logarithm is portable_log(), so that the host and the GPU give the
+/// same bits (glibc's and CUDA's log differ in the last place).
+DUSTGROW_HD inline void batch_monomer_energy(const BatchView& v, const BatchCollisionView& c,
+                                             std::uint32_t s, std::uint32_t i) {
+    const std::uint32_t begin = v.offset[s];
+    const std::uint32_t end = v.offset[s + 1];
+    const PairCoefficients& pc = v.coefficients[s];
+    const Vec3 velocity{v.vx[i], v.vy[i], v.vz[i]};
+    const Vec3 spin{v.wx[i], v.wy[i], v.wz[i]};
+    c.monomer_energy[batch_translational][i] = 0.5 * v.mass_g[i] * norm_squared(velocity);
+    c.monomer_energy[batch_rotational][i] = 0.5 * v.inertia_g_cm2[i] * norm_squared(spin);
+    double vdw = 0.0;
+    double magnitude = 0.0;
+    if (pc.hamaker_erg != 0.0) {
+        const Vec3 at{v.x[i], v.y[i], v.z[i]};
+        const double ri = v.radius_cm[i];
+        const bool cut_off = pc.vdw_cutoff_radii > 0.0;
+        const bool exact_i = i - begin == pc.exact_index;
+        for (std::uint32_t j = i + 1; j < end; ++j) {
+            const double rj = v.radius_cm[j];
+            const double gap = norm(Vec3{v.x[j], v.y[j], v.z[j]} - at) - (ri + rj);
+            const bool culled = cut_off && !exact_i && j - begin != pc.exact_index;
+            const VdwPotential potential = vdw_pair_energy(ri, rj, gap, pc, culled, PortableLog{});
+            vdw += potential.energy_erg;
+            magnitude += potential.magnitude_erg;
+        }
+    }
+    c.monomer_energy[batch_vdw][i] = vdw;
+    c.monomer_energy[batch_vdw_magnitude][i] = magnitude;
+    const std::uint32_t parity = static_cast<std::uint32_t>(v.evaluations[s] & 1u);
+    const std::uint32_t* partner = v.partner[parity] + static_cast<std::size_t>(i) * v.slots;
+    const double* distance = v.distance[parity] + static_cast<std::size_t>(i) * v.slots;
+    double springs = 0.0;
+    for (std::uint32_t k = 0; k < v.slots && partner[k] != batch_no_partner; ++k) {
+        const std::uint32_t j = partner[k];
+        if (j > i) {
+            const double overlap = v.radius_cm[i] + v.radius_cm[j] - distance[k];
+            springs += spring_energy_erg(pc.k_out_dyn_cm, overlap);
+        }
+    }
+    c.monomer_energy[batch_spring_unloading][i] = springs;
+}
+
+/// One part of system s's E_low: the monomers' shares (batch_monomer_energy(),
+/// all of them computed first) summed in ascending order from +0.
+DUSTGROW_HD inline void batch_system_energy_part(const BatchView& v, const BatchCollisionView& c,
+                                                 std::uint32_t s, std::uint32_t part) {
+    double sum = 0.0;
+    for (std::uint32_t i = v.offset[s]; i < v.offset[s + 1]; ++i) {
+        sum += c.monomer_energy[part][i];
+    }
+    c.state[s].energy_parts[part] = sum;
+}
+
+/// W of system s's monomers into its state (the monomers in ascending order
+/// from +0), where batch_energy_wanted() holds; one thread per system, after
+/// every monomer's step. The monomers' sums restart at an energy check
+/// (batch_restart_rounding_work(), after this): the host folds the sum into
+/// the run's total then, so a relaxation resumed at a check adds up as an
+/// uninterrupted one.
+DUSTGROW_HD inline void batch_system_rounding_work(const BatchView& v, const BatchCollisionView& c,
+                                                   std::uint32_t s) {
+    double sum = 0.0;
+    for (std::uint32_t i = v.offset[s]; i < v.offset[s + 1]; ++i) {
+        sum += c.rounding_work[i];
+    }
+    c.state[s].monomer_rounding_work_erg = sum;
+}
+
+/// Monomer i's W restarted, at an energy check of its system (after
+/// batch_system_rounding_work() has summed it).
+DUSTGROW_HD inline void batch_restart_rounding_work(const BatchCollisionView& c, std::uint32_t s,
+                                                    std::uint32_t i) {
+    if (c.state[s].energy_due != 0u) {
+        c.rounding_work[i] = 0.0;
     }
 }
 

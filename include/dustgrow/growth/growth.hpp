@@ -233,8 +233,9 @@ public:
     /// thrown; their outcomes in the order added. One growth's exception
     /// does not end the others.
     std::vector<Outcome> run();
-    /// Host threads for the batch's energy checks (BatchCollisions::set_threads;
-    /// the results do not depend on it).
+    /// Host threads of the batch (BatchCollisions::set_threads: the host back
+    /// end's steps and energies, a system per thread; the results do not
+    /// depend on it).
     void set_threads(int threads);
     /// The most collisions that were in flight at once in the last run().
     std::uint32_t most_in_flight() const { return most_in_flight_; }

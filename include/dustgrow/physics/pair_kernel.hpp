@@ -14,6 +14,7 @@
 /// on a; b receives the opposite linear force.
 
 #include "dustgrow/core/host_device.hpp"
+#include "dustgrow/core/portable_log.hpp"
 #include "dustgrow/core/vec3.hpp"
 #include "dustgrow/physics/hysteresis.hpp"
 
@@ -132,11 +133,22 @@ struct VdwBracket {
     double magnitude = 0.0;
 };
 
+/// Which logarithm the potential takes: the C library's (the CPU engine), or
+/// portable_log() (the batched engine, whose E_low must have the same bits
+/// on the host and on the GPU; core/portable_log.hpp).
+struct LibraryLog {
+    DUSTGROW_HD double operator()(double x) const { return std::log(x); }
+};
+struct PortableLog {
+    DUSTGROW_HD double operator()(double x) const { return portable_log(x); }
+};
+
 /// With x = 4 r_a r_b / D₂ (and 1 − x = D₁/D₂) the bracket is
 /// g(x) = x/(2(1−x)) + x/2 + ln(1−x) = Σ_{n≥3} (1/2 − 1/n) xⁿ; the series is
 /// used for small x, where the closed form would cancel to z⁻⁶ from z⁻² terms.
+template <class Log = LibraryLog>
 DUSTGROW_HD inline VdwBracket vdw_bracket(double radius_a_cm, double radius_b_cm,
-                                          double clamped_gap_cm) {
+                                          double clamped_gap_cm, Log log = {}) {
     const double sum = radius_a_cm + radius_b_cm;
     const double difference = radius_a_cm - radius_b_cm;
     const double z = sum + clamped_gap_cm;
@@ -172,7 +184,7 @@ DUSTGROW_HD inline VdwBracket vdw_bracket(double radius_a_cm, double radius_b_cm
         out.magnitude = out.value; // a sum of positive terms
     } else {
         const double one_minus_x = d1 / d2;
-        const double logarithm = std::log(one_minus_x);
+        const double logarithm = log(one_minus_x);
         out.value = 0.5 * x / one_minus_x + 0.5 * x + logarithm;
         out.magnitude = 0.5 * x / one_minus_x + 0.5 * x - logarithm;
     }
@@ -190,10 +202,11 @@ struct VdwPotential {
     double magnitude_erg = 0.0;
 };
 
+template <class Log = LibraryLog>
 DUSTGROW_HD inline VdwPotential vdw_potential(double radius_a_cm, double radius_b_cm, double gap_cm,
-                                              double hamaker_erg, double h_min_cm) {
+                                              double hamaker_erg, double h_min_cm, Log log = {}) {
     const double clamped_gap = gap_cm > h_min_cm ? gap_cm : h_min_cm;
-    const VdwBracket bracket = vdw_bracket(radius_a_cm, radius_b_cm, clamped_gap);
+    const VdwBracket bracket = vdw_bracket(radius_a_cm, radius_b_cm, clamped_gap, log);
     VdwPotential out;
     out.energy_erg = -(hamaker_erg / 6.0) * bracket.value;
     out.magnitude_erg = (hamaker_erg / 6.0) * bracket.magnitude;
@@ -208,9 +221,35 @@ DUSTGROW_HD inline VdwPotential vdw_potential(double radius_a_cm, double radius_
 }
 
 /// The energy of vdw_potential() alone.
+template <class Log = LibraryLog>
 DUSTGROW_HD inline double vdw_potential_erg(double radius_a_cm, double radius_b_cm, double gap_cm,
-                                            double hamaker_erg, double h_min_cm) {
-    return vdw_potential(radius_a_cm, radius_b_cm, gap_cm, hamaker_erg, h_min_cm).energy_erg;
+                                            double hamaker_erg, double h_min_cm, Log log = {}) {
+    return vdw_potential(radius_a_cm, radius_b_cm, gap_cm, hamaker_erg, h_min_cm, log).energy_erg;
+}
+
+/// A pair's share of E_low's van der Waals part (energy_breakdown(); the
+/// batched engine's energy kernel): U(h), and where the cut-off applies to
+/// the pair (`culled`: vdw_cutoff_radii > 0 and neither monomer is the exact
+/// one) the potential of the cut-off force, shifted to 0 at the cut-off gap
+/// and 0 beyond it, so that E_low stays a bound. The magnitude is the
+/// unshifted U's.
+template <class Log = LibraryLog>
+DUSTGROW_HD inline VdwPotential vdw_pair_energy(double radius_a_cm, double radius_b_cm,
+                                                double gap_cm, const PairCoefficients& c,
+                                                bool culled, Log log = {}) {
+    VdwPotential potential =
+        vdw_potential(radius_a_cm, radius_b_cm, gap_cm, c.hamaker_erg, c.h_min_cm, log);
+    if (culled) {
+        // max(f_cut max(r_a, r_b), h_min), as std::max() orders its operands.
+        const double larger = radius_a_cm < radius_b_cm ? radius_b_cm : radius_a_cm;
+        const double reach = c.vdw_cutoff_radii * larger;
+        const double cut = reach < c.h_min_cm ? c.h_min_cm : reach;
+        potential.energy_erg =
+            gap_cm > cut ? 0.0
+                         : potential.energy_erg - vdw_potential_erg(radius_a_cm, radius_b_cm, cut,
+                                                                    c.hamaker_erg, c.h_min_cm, log);
+    }
+    return potential;
 }
 
 /// Energy stored in the half-overlap spring (§3.2): k δ²/4.
