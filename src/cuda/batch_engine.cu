@@ -336,6 +336,9 @@ __global__ void batch_collision_kernel(BatchView v, BatchCollisionView c) {
         if (threadIdx.x == 0) {
             batch_system_rounding_work(v, c, s);
         }
+        if (threadIdx.x == blockDim.x - 1) { // beside thread 0's sums
+            batch_relaxation_rule_inputs(v, c, s);
+        }
         __syncthreads(); // W summed before the monomers' restart
         for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
             batch_restart_rounding_work(c, s, i);

@@ -274,6 +274,7 @@ void run_system(const BatchView& v, const BatchCollisionView& c, std::uint32_t s
     }
     if (batch_energy_wanted(st)) {
         measure_system_energy(v, c, s);
+        batch_relaxation_rule_inputs(v, c, s);
         batch_system_rounding_work(v, c, s);
         for (std::uint32_t i = begin; i < end; ++i) {
             batch_restart_rounding_work(c, s, i);
@@ -373,18 +374,19 @@ bool BatchCollisions::relaxation_settled(std::uint32_t k) {
     if (!limits.enabled) {
         return false;
     }
-    // relax()'s rule on the CPU path, at the same steps (every 1024).
-    host_current(k);
+    // relax()'s rule on the CPU path, at the same steps (every 1024), from
+    // the inputs the kernels computed (batch_relaxation_rule_inputs()).
     BatchRelaxRule& rule = relax_rule_[k];
-    const std::uint64_t step = state_[k].step;
-    const std::uint64_t signature = contact_graph_signature(engine_.contacts(k));
+    const BatchCollisionState& st = state_[k];
+    const std::uint64_t step = st.step;
+    const std::uint64_t signature = st.graph_signature;
     if (rule.stable_since_step == 0 || signature != rule.graph_signature) {
         rule.graph_signature = signature;
         rule.stable_since_step = step;
         return false;
     }
     return step - rule.stable_since_step >= limits.stable_steps &&
-           internal_kinetic_energy_erg(engine_.particles(k)) < limits.energy_limit_erg;
+           st.internal_kinetic_erg < limits.energy_limit_erg;
 }
 
 BatchCollisionRun BatchCollisions::snapshot(std::uint32_t k) const {

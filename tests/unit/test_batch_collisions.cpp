@@ -10,6 +10,7 @@
 #include "dustgrow/dem/system.hpp"
 #include "dustgrow/growth/batch_collisions.hpp"
 #include "dustgrow/growth/sampling.hpp"
+#include "dustgrow/growth/settling.hpp"
 #include "dustgrow/physics/stiffness.hpp"
 
 #include "bits.hpp"
@@ -267,6 +268,7 @@ TEST(BatchCollisions, ABatchResidentForAWholeAdvanceGivesTheHostsBits) {
     struct Relaxed {
         std::vector<BatchCollisionRun> runs;
         std::vector<std::vector<BatchCollisionRun>> checkpoints;
+        int rule_inputs_differ = 0;
     };
     const auto relax_all = [&](bool resident) {
         BatchCollisions batch;
@@ -290,10 +292,23 @@ TEST(BatchCollisions, ABatchResidentForAWholeAdvanceGivesTheHostsBits) {
             relax.physics.stable_time_s = 1024 * relax.dt_s;
             std::vector<BatchCollisionRun>* checkpoints = &out.checkpoints[r];
             const bool stops = r % 2 == 0;
+            int* rule_inputs_differ = &out.rule_inputs_differ;
             batch.add(
                 relax, [checkpoints, stops] { return stops && checkpoints->size() >= 3; },
-                [checkpoints](const BatchCollisions& b, std::uint32_t k) {
+                [checkpoints, rule_inputs_differ](const BatchCollisions& b, std::uint32_t k) {
                     checkpoints->push_back(b.snapshot(k));
+                    // The early end rule's inputs, computed by the kernels,
+                    // are the host functions' of the same state, bit for bit.
+                    const BatchCollisionState& st = b.state(k);
+                    const double internal =
+                        internal_kinetic_energy_erg(checkpoints->back().particles);
+                    *rule_inputs_differ +=
+                        st.graph_signature !=
+                                    contact_graph_signature(checkpoints->back().contacts) ||
+                                std::memcmp(&internal, &st.internal_kinetic_erg, sizeof(double)) !=
+                                    0
+                            ? 1
+                            : 0;
                 });
         }
         while (batch.running() > 0) {
@@ -332,6 +347,8 @@ TEST(BatchCollisions, ABatchResidentForAWholeAdvanceGivesTheHostsBits) {
     }
     EXPECT_GE(stopped, 4);
     EXPECT_GE(early, 1);
+    EXPECT_EQ(on_host.rule_inputs_differ, 0);
+    EXPECT_EQ(resident.rule_inputs_differ, 0);
     EXPECT_GE(checkpoints, 16);
 }
 

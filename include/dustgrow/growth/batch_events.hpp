@@ -99,6 +99,11 @@ struct BatchCollisionState {
     /// (batch_system_rounding_work()); at an energy check the monomers' sums
     /// restart there, and the host adds this to the run's total.
     double monomer_rounding_work_erg = 0.0;
+    /// A relaxation's early end rule's inputs at its energy checks
+    /// (batch_relaxation_rule_inputs()): the contact graph's signature and
+    /// the internal kinetic energy, so the host needs none of its arrays.
+    std::uint64_t graph_signature = 0;
+    double internal_kinetic_erg = 0.0;
 };
 
 /// E_low's parts (EnergyBreakdown's fields of the same names).
@@ -392,6 +397,48 @@ DUSTGROW_HD inline void batch_restart_rounding_work(const BatchCollisionView& c,
     if (c.state[s].energy_due != 0u) {
         c.rounding_work[i] = 0.0;
     }
+}
+
+/// contact_graph_signature() (settling.hpp) of system s's pairs in contact at
+/// its last force evaluation, from the history table: the same hash of the
+/// same sorted list (a < b, local indices) that BatchEngine::contacts() gives.
+DUSTGROW_HD inline std::uint64_t batch_graph_signature(const BatchView& v, std::uint32_t s) {
+    const std::uint32_t begin = v.offset[s];
+    const std::uint32_t end = v.offset[s + 1];
+    const std::uint32_t parity = static_cast<std::uint32_t>(v.evaluations[s] & 1u);
+    const auto each_contact = [&](auto&& f) {
+        for (std::uint32_t i = begin; i < end; ++i) {
+            const std::uint32_t* partner =
+                v.partner[parity] + static_cast<std::size_t>(i) * v.slots;
+            for (std::uint32_t k = 0; k < v.slots && partner[k] != batch_no_partner; ++k) {
+                if (partner[k] > i) { // each pair once, ascending: sorted
+                    f(i - begin, partner[k] - begin);
+                }
+            }
+        }
+    };
+    std::uint64_t count = 0;
+    each_contact([&](std::uint32_t, std::uint32_t) { ++count; });
+    std::uint64_t signature = 0xcbf29ce484222325ULL ^ count;
+    each_contact([&](std::uint32_t a, std::uint32_t b) {
+        signature = (signature ^ ((static_cast<std::uint64_t>(a) << 32) | b)) * 0x100000001b3ULL;
+    });
+    return signature;
+}
+
+/// A relaxation's early end rule's inputs (relax() in growth.cpp), at an
+/// energy check of system s: its contact graph's signature and its internal
+/// kinetic energy, into its record. One thread per system.
+DUSTGROW_HD inline void batch_relaxation_rule_inputs(const BatchView& v,
+                                                     const BatchCollisionView& c, std::uint32_t s) {
+    BatchCollisionState& st = c.state[s];
+    if (st.relaxation == 0u || st.energy_due == 0u) {
+        return;
+    }
+    const std::uint32_t begin = v.offset[s];
+    st.graph_signature = batch_graph_signature(v, s);
+    st.internal_kinetic_erg =
+        internal_kinetic_energy(v.offset[s + 1] - begin, BatchSpheres{&v, begin});
 }
 
 /// Whether system s steps on: running, no energy check due, below its limit.
