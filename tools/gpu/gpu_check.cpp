@@ -491,7 +491,8 @@ int main(int argc, char** argv) {
     }
     // Whole placed collisions (the events, E_low on the engine, the batch
     // resident for each advance): B copies of one N-monomer collision with
-    // a long settle window, 4096 steps each, host (B = 1) against CUDA.
+    // a long settle window, 4096, 2048 and 1024 steps each at N = 30, 100 and
+    // 300, host (B = 1) against CUDA.
     std::ostringstream collisions;
     collisions << "\n\nPlaced collisions (BatchCollisions: events and energy checks on the "
                   "engine), system-steps per second:\n\n"
@@ -521,7 +522,9 @@ int main(int argc, char** argv) {
         BatchCollisionSetup one = testing::placed(5, n, 10.0, testing::Aim::at_target, physics);
         one.settle_steps = std::numeric_limits<std::uint64_t>::max() / 4;
         one.approach_steps = std::numeric_limits<std::uint64_t>::max() / 4;
-        const std::uint64_t steps = quick ? 1024 : 4096;
+        // At most ~2e12 pair evaluations for the largest row (the script's
+        // 5 minutes include the build).
+        const std::uint64_t steps = quick ? 1024 : n <= 30 ? 4096 : n <= 100 ? 2048 : 1024;
         for (const std::uint32_t b : collision_batches) {
             double host_rate = 0.0;
             if (b == 1) {
