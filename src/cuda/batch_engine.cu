@@ -278,7 +278,7 @@ __global__ void batch_collision_kernel(BatchView v, BatchCollisionView c) {
     const std::uint32_t begin = v.offset[s];
     const std::uint32_t end = v.offset[s + 1];
     const SharedKinematics shared{cache, begin, end - begin};
-    if (Shared) {
+    if constexpr (Shared) {
         for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
             shared.load_constants(v, i);
         }
@@ -295,7 +295,7 @@ __global__ void batch_collision_kernel(BatchView v, BatchCollisionView c) {
             batch_collision_drift(v, c, s, i);
         }
         __syncthreads();
-        if (Shared) {
+        if constexpr (Shared) {
             for (std::uint32_t i = begin + threadIdx.x; i < end; i += blockDim.x) {
                 shared.load_motion(v, i);
             }
@@ -367,9 +367,10 @@ std::string cuda_step(BatchEngine& engine, std::uint64_t steps, unsigned threads
 
 namespace {
 
-/// Device memory for a ResidentBatch (growth/batch_residence.hpp) on this
-/// thread's current device: the first CUDA error is kept and ends every
-/// later call.
+/// Device memory for a ResidentBatch (growth/batch_residence.hpp) on the
+/// device that was this thread's current one when it was made (every call
+/// makes that device current again, so a batch never meets another device's
+/// pointers): the first CUDA error is kept and ends every later call.
 class CudaMemory {
 public:
     explicit CudaMemory(unsigned threads_per_block)
@@ -378,10 +379,11 @@ public:
         // tools/gpu-check, which checks both against the host).
         const char* global = std::getenv("DUSTGROW_CUDA_GLOBAL_MEMORY");
         global_only_ = global != nullptr && std::string(global) == "1";
+        note(cudaGetDevice(&device_));
     }
     void* allocate(std::size_t bytes) {
         void* device = nullptr;
-        if (!error_.empty()) {
+        if (!on_device()) {
             return nullptr;
         }
         const cudaError_t status = cudaMalloc(&device, bytes);
@@ -391,20 +393,23 @@ public:
         }
         return device;
     }
-    void release(void* device) { cudaFree(device); }
+    void release(void* device) {
+        cudaSetDevice(device_);
+        cudaFree(device);
+    }
     void to_device(void* device, const void* host, std::size_t bytes) {
-        if (error_.empty()) {
+        if (on_device()) {
             note(cudaMemcpy(device, host, bytes, cudaMemcpyHostToDevice));
         }
     }
     void to_host(void* host, const void* device, std::size_t bytes) {
-        if (error_.empty()) {
+        if (on_device()) {
             note(cudaMemcpy(host, device, bytes, cudaMemcpyDeviceToHost));
         }
     }
     std::string error() const { return error_; }
     void launch(const BatchView& v, const BatchCollisionView& c, std::uint32_t largest) {
-        if (!error_.empty() || v.systems == 0) {
+        if (v.systems == 0 || !on_device()) {
             return;
         }
         // The system in shared memory where the largest fits in the 48 KiB a
@@ -427,7 +432,15 @@ private:
             error_ = cudaGetErrorString(status);
         }
     }
+    /// No error so far, and the batch's device current.
+    bool on_device() {
+        if (error_.empty()) {
+            note(cudaSetDevice(device_));
+        }
+        return error_.empty();
+    }
     unsigned threads_per_block_;
+    int device_ = 0;
     bool global_only_ = false;
     std::string error_;
 };

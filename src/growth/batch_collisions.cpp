@@ -321,6 +321,7 @@ void BatchCollisions::emulate_device() {
         throw Error("emulate_device() inside advance()");
     }
     residence_ = std::make_unique<ResidentBatch<EmulatedMemory>>(EmulatedMemory{threads_});
+    emulated_ = true;
 }
 
 void BatchCollisions::run_kernels() {
@@ -434,10 +435,27 @@ void BatchCollisions::advance(std::uint64_t max_steps) {
     if (!any_runs()) {
         return;
     }
+    // The batch lives in the residence for the whole call (cuda); every way
+    // out brings it back, on an exception too, so that the host's arrays are
+    // never left poisoned or behind (unless the device itself failed: then
+    // the error says so and the batch must not be used again).
+    struct Return {
+        BatchCollisions& batch;
+        int exceptions = std::uncaught_exceptions();
+        ~Return() noexcept(false) {
+            if (!batch.resident_) {
+                return;
+            }
+            batch.resident_ = false;
+            const std::string error = batch.residence_->download();
+            if (!error.empty() && std::uncaught_exceptions() == exceptions) {
+                throw Error("the " + std::string(to_string(batch.backend_)) +
+                            " back end failed to give the batch back: " + error);
+            }
+        }
+    } bring_back{*this};
     if (residence_) {
-        // The batch lives in the residence for the whole call; every way out
-        // brings it back (on an exception too, so that the host's arrays are
-        // never left poisoned or behind).
+        host_stale_.assign(size(), std::uint8_t{1});
         if (const std::string error =
                 residence_->upload(engine_.view(), collision_view(), engine_.monomers());
             !error.empty()) {
@@ -445,27 +463,17 @@ void BatchCollisions::advance(std::uint64_t max_steps) {
                         " back end failed to take the batch: " + error);
         }
         resident_ = true;
-        host_stale_.assign(size(), std::uint8_t{1});
     }
-    struct Return {
-        BatchCollisions& batch;
-        ~Return() noexcept(false) {
-            if (!batch.resident_) {
-                return;
-            }
-            batch.resident_ = false;
-            const std::string error = batch.residence_->download();
-            if (!error.empty() && std::uncaught_exceptions() == 0) {
-                throw Error("the " + std::string(to_string(batch.backend_)) +
-                            " back end failed to give the batch back: " + error);
-            }
-        }
-    } bring_back{*this};
     while (any_runs()) {
         run_kernels();
         for (std::uint32_t k = 0; k < size(); ++k) {
             if (!ended(k)) {
                 judge(k);
+                if (ended(k)) {
+                    // Ended by the host (a failed check, a stop, a miss, an
+                    // end): never stepped again, in this call or a later one.
+                    state_[k].limit = state_[k].step;
+                }
             }
         }
     }
@@ -476,6 +484,9 @@ void BatchCollisions::set_threads(int threads) {
         throw InputError("threads of a collision batch", std::to_string(threads), "[1, inf)");
     }
     threads_ = threads;
+    if (emulated_ && !resident_) {
+        emulate_device(); // with the new count
+    }
 }
 
 void BatchCollisions::judge(std::uint32_t k) {

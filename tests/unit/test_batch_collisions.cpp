@@ -227,6 +227,17 @@ TEST(BatchCollisions, EventsAreNamedAsOnTheCpuPath) {
     ASSERT_TRUE(stopping.ended(0));
     EXPECT_EQ(stopping.run(0).end, BatchRunEnd::stopped);
     EXPECT_EQ(stopping.run(0).steps, batch_energy_check_every);
+    // A run the host ends while another runs on is never stepped again: its
+    // system stays at the step its run ended at.
+    BatchCollisions two;
+    two.add(placed(7, 5, 30.0, Aim::at_target, long_window), [] { return true; });
+    two.add(placed(8, 5, 30.0, Aim::at_target, long_window));
+    two.advance(5 * batch_energy_check_every);
+    ASSERT_TRUE(two.ended(0));
+    EXPECT_EQ(two.run(0).end, BatchRunEnd::stopped);
+    EXPECT_EQ(two.steps(0), two.run(0).steps);
+    EXPECT_EQ(two.steps(0), batch_energy_check_every);
+    EXPECT_GT(two.steps(1), 2 * batch_energy_check_every);
 }
 
 // The batch resident elsewhere for a whole advance() (the cuda back end's

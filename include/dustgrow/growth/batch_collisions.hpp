@@ -107,7 +107,9 @@ public:
 
     /// Advances every collision still running by at most `max_steps` steps, or
     /// to its end. On the cuda back end the batch lives on the device for the
-    /// whole call (batch_residence.hpp); between calls the host holds it.
+    /// whole call (batch_residence.hpp); between calls the host holds it. A
+    /// device failure throws Error with CUDA's words; the batch is then
+    /// unusable (its host copy may be behind the runs' records).
     void advance(std::uint64_t max_steps);
     /// For tests: the host back end's kernels run on a copy of the batch kept
     /// as the cuda back end keeps the device's (ResidentBatch over host
@@ -167,6 +169,7 @@ private:
     /// Where the batch lives during advance() (cuda, or emulate_device()).
     std::unique_ptr<BatchResidence> residence_;
     bool resident_ = false;                        ///< inside advance(), with a residence
+    bool emulated_ = false;                        ///< emulate_device()
     mutable std::vector<std::uint8_t> host_stale_; ///< per system, while resident_
     std::vector<BatchCollisionState> state_;
     AlignedVector drift_error_x_, drift_error_y_, drift_error_z_, work_old_, kinetic_,

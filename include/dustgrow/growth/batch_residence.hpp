@@ -82,11 +82,12 @@ public:
             largest_ = std::max(largest_, offset_[s + 1] - offset_[s]);
         }
         fields_.clear();
-        each_field(
-            device_, device_collisions_, [this](auto*& pointer, Extent extent, bool changes) {
-                using T = std::remove_cv_t<std::remove_reference_t<decltype(*pointer)>>;
-                fields_.push_back({const_cast<T*>(pointer), nullptr, sizeof(T), extent, changes});
-            });
+        each_field(device_, device_collisions_,
+                   [this](auto*& pointer, Extent extent, bool changes, bool scratch) {
+                       using T = std::remove_cv_t<std::remove_reference_t<decltype(*pointer)>>;
+                       fields_.push_back(
+                           {const_cast<T*>(pointer), nullptr, sizeof(T), extent, changes, scratch});
+                   });
         if (buffers_.size() < fields_.size()) {
             buffers_.resize(fields_.size());
         }
@@ -113,7 +114,7 @@ public:
             f.device = b.device;
         }
         std::size_t next = 0;
-        each_field(device_, device_collisions_, [&](auto*& pointer, Extent, bool) {
+        each_field(device_, device_collisions_, [&](auto*& pointer, Extent, bool, bool) {
             using T = std::remove_reference_t<decltype(*pointer)>;
             pointer = static_cast<T*>(fields_[next++].device);
         });
@@ -136,8 +137,11 @@ public:
 
     std::string download_system(std::uint32_t s) override {
         for (const Field& f : fields_) {
-            if (!f.changes || f.extent == Extent::records || f.extent == Extent::overflow) {
-                continue; // the records and flags came back with run()
+            // Not the records and flags (they came back with run()), nor
+            // scratch the host never reads per system.
+            if (!f.changes || f.scratch || f.extent == Extent::records ||
+                f.extent == Extent::overflow) {
+                continue;
             }
             std::size_t first = 0;
             std::size_t last = 0;
@@ -186,6 +190,10 @@ private:
         std::size_t element; ///< bytes per element
         Extent extent;
         bool changes; ///< the kernels write it (else uploaded only)
+        /// Meaningful only within a step or a pause (the drift's errors,
+        /// E_low's shares): download_system() leaves it; download() brings
+        /// it back with the rest.
+        bool scratch;
     };
     struct Buffer {
         void* device = nullptr;
@@ -205,34 +213,35 @@ private:
         }
     }
 
-    /// Calls f(pointer, extent, changes) for every array of the two views,
+    /// Calls f(pointer, extent, changes, scratch) for every array of the two views,
     /// always in the same order.
     template <class F>
     static void each_field(BatchView& v, BatchCollisionView& c, F&& f) {
-        f(v.offset, Extent::offsets, false);
+        f(v.offset, Extent::offsets, false, false);
         for (double** p : {&v.x, &v.y, &v.z, &v.vx, &v.vy, &v.vz, &v.wx, &v.wy, &v.wz, &v.fx, &v.fy,
                            &v.fz, &v.tx, &v.ty, &v.tz}) {
-            f(*p, Extent::monomers, true);
+            f(*p, Extent::monomers, true, false);
         }
-        f(v.radius_cm, Extent::monomers, false);
-        f(v.mass_g, Extent::monomers, false);
-        f(v.inertia_g_cm2, Extent::monomers, false);
-        f(v.kick_linear, Extent::monomers, false);
-        f(v.kick_angular, Extent::monomers, false);
-        f(v.coefficients, Extent::systems, false);
-        f(v.evaluations, Extent::systems, true);
+        f(v.radius_cm, Extent::monomers, false, false);
+        f(v.mass_g, Extent::monomers, false, false);
+        f(v.inertia_g_cm2, Extent::monomers, false, false);
+        f(v.kick_linear, Extent::monomers, false, false);
+        f(v.kick_angular, Extent::monomers, false, false);
+        f(v.coefficients, Extent::systems, false, false);
+        f(v.evaluations, Extent::systems, true, false);
         for (int k = 0; k < 2; ++k) {
-            f(v.partner[k], Extent::table, true);
-            f(v.distance[k], Extent::table, true);
+            f(v.partner[k], Extent::table, true, false);
+            f(v.distance[k], Extent::table, true, false);
         }
-        f(v.overflow, Extent::overflow, true);
-        f(c.state, Extent::records, true);
-        for (double** p : {&c.drift_error_x, &c.drift_error_y, &c.drift_error_z, &c.work_old,
-                           &c.kinetic, &c.rounding_work}) {
-            f(*p, Extent::monomers, true);
+        f(v.overflow, Extent::overflow, true, false);
+        f(c.state, Extent::records, true, false);
+        for (double** p :
+             {&c.drift_error_x, &c.drift_error_y, &c.drift_error_z, &c.work_old, &c.kinetic}) {
+            f(*p, Extent::monomers, true, true);
         }
+        f(c.rounding_work, Extent::monomers, true, false);
         for (double*& p : c.monomer_energy) {
-            f(p, Extent::monomers, true);
+            f(p, Extent::monomers, true, true);
         }
     }
 
