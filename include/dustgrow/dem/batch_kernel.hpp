@@ -10,7 +10,8 @@
 ///
 /// The engine's own fixed association (not the CPU ForceLoop's): monomer i's
 /// force and torque are the sum over j ≠ i in ascending order, starting from
-/// +0, of the pair's pair_forces(min(i, j), max(i, j)) on i's side. Both sides
+/// +0, of the pair's pair_forces(min(i, j), max(i, j)) on i's side (its far
+/// and near branches called directly, the far one without the distance). Both sides
 /// of a pair evaluate the same call, so they see the same bits; no thread
 /// writes another's monomer, so no atomics and no order of arrival enter.
 ///
@@ -138,6 +139,22 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
                 vdw_cutoff_distance_squared(a.radius_cm, b.radius_cm, c.vdw_cutoff_radii)) {
             continue;
         }
+        const double radius_sum = a.radius_cm + b.radius_cm;
+        if (!is_near_pair(distance_squared, radius_sum, c)) {
+            // pair_forces()'s far branch, without the distance and the
+            // history lookup only a near pair needs; its zero torque still
+            // added, as the whole call added it (the sums' bits, signed
+            // zeros included).
+            const Vec3 f = far_pair_force_on_a(a.radius_cm, b.radius_cm, separation,
+                                               distance_squared, radius_sum, c);
+            if (first) {
+                force += f;
+            } else {
+                force -= f;
+            }
+            torque += Vec3{0.0, 0.0, 0.0};
+            continue;
+        }
         // ∞: a pair absent from the table has just touched.
         double previous = static_cast<double>(INFINITY);
         if (history == BatchHistory::current_distance) {
@@ -150,7 +167,8 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
                 }
             }
         }
-        const PairForces f = pair_forces(a, b, previous, c);
+        const PairForces f =
+            near_pair_forces(a, b, separation, distance_squared, previous, c); // pair_forces()'s
         if (first) {
             force += f.force_on_a_dyn;
             torque += f.torque_on_a_dyn_cm;

@@ -507,6 +507,21 @@ DUSTGROW_HD inline bool is_near_pair(double distance_squared, double radius_sum_
     return distance_squared < limit;
 }
 
+/// The force on a of a pair that is not near (is_near_pair() false): the
+/// van der Waals far field alone, from d² (no torque, no contact).
+DUSTGROW_HD inline Vec3 far_pair_force_on_a(double radius_a_cm, double radius_b_cm,
+                                            const Vec3& separation, double distance_squared,
+                                            double radius_sum_cm, const PairCoefficients& c) {
+    if (c.hamaker_erg == 0.0) {
+        return {};
+    }
+    const double cubed_a = radius_a_cm * radius_a_cm * radius_a_cm;
+    const double cubed_b = radius_b_cm * radius_b_cm * radius_b_cm;
+    return separation * vdw_far_force_over_distance(distance_squared, radius_sum_cm,
+                                                    radius_a_cm - radius_b_cm, cubed_a * cubed_b,
+                                                    c.hamaker_erg);
+}
+
 /// The whole pair interaction (§3.6): van der Waals on every pair, contact
 /// terms while δ > 0.
 DUSTGROW_HD inline PairForces pair_forces(const MonomerKinematics& a, const MonomerKinematics& b,
@@ -519,14 +534,8 @@ DUSTGROW_HD inline PairForces pair_forces(const MonomerKinematics& a, const Mono
     }
     PairForces out;
     out.distance_cm = std::sqrt(distance_squared);
-    if (c.hamaker_erg != 0.0) {
-        const double cubed_a = a.radius_cm * a.radius_cm * a.radius_cm;
-        const double cubed_b = b.radius_cm * b.radius_cm * b.radius_cm;
-        out.force_on_a_dyn =
-            separation * vdw_far_force_over_distance(distance_squared, radius_sum,
-                                                     a.radius_cm - b.radius_cm, cubed_a * cubed_b,
-                                                     c.hamaker_erg);
-    }
+    out.force_on_a_dyn =
+        far_pair_force_on_a(a.radius_cm, b.radius_cm, separation, distance_squared, radius_sum, c);
     return out;
 }
 
