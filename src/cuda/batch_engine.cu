@@ -21,6 +21,7 @@
 
 #include <cuda_runtime.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <memory>
 #include <string>
@@ -416,10 +417,11 @@ public:
         // block has without opting in (N ≤ 558).
         const std::size_t bytes =
             std::size_t{SharedKinematics::doubles_per_monomer} * sizeof(double) * largest;
+        const unsigned threads = std::min(threads_per_block_, batch_block_threads(largest));
         if (!global_only_ && bytes <= 48 * 1024) {
-            batch_collision_kernel<true><<<v.systems, threads_per_block_, bytes>>>(v, c);
+            batch_collision_kernel<true><<<v.systems, threads, bytes>>>(v, c);
         } else {
-            batch_collision_kernel<false><<<v.systems, threads_per_block_>>>(v, c);
+            batch_collision_kernel<false><<<v.systems, threads>>>(v, c);
         }
         note(cudaGetLastError());
         note(cudaDeviceSynchronize());

@@ -82,8 +82,11 @@ std::uint64_t batch_device_bytes(std::uint32_t monomers) {
 }
 
 std::uint32_t default_in_flight(const BatchDevice& device, std::uint32_t monomers) {
-    const std::uint64_t wave = static_cast<std::uint64_t>(device.multiprocessors) *
-                               (device.threads_per_multiprocessor / batch_threads_per_block);
+    const std::uint32_t per_multiprocessor =
+        std::min(batch_blocks_per_multiprocessor,
+                 device.threads_per_multiprocessor / batch_block_threads(monomers));
+    const std::uint64_t wave =
+        static_cast<std::uint64_t>(device.multiprocessors) * per_multiprocessor;
     const std::uint64_t fit = device.memory_bytes / 2 / batch_device_bytes(std::max(monomers, 1u));
     return static_cast<std::uint32_t>(std::clamp<std::uint64_t>(std::min(wave, fit), 1, 100000));
 }

@@ -106,6 +106,15 @@ TEST(WorkerPlan, DefaultInFlightIsOneWaveOfBlocksWithinHalfTheMemory) {
     BatchDevice d = device(0, "GPU-x");
     // 132 multiprocessors × 2048 threads / 128 threads per block.
     EXPECT_EQ(default_in_flight(d, 300), 132u * 2048u / batch_threads_per_block);
+    // Small systems take blocks of one warp, 32 of them per multiprocessor.
+    EXPECT_EQ(batch_block_threads(30), 32u);
+    EXPECT_EQ(batch_block_threads(1), 32u);
+    EXPECT_EQ(batch_block_threads(33), 64u);
+    EXPECT_EQ(batch_block_threads(96), 96u);
+    EXPECT_EQ(batch_block_threads(97), 128u);
+    EXPECT_EQ(batch_block_threads(100000), 128u);
+    EXPECT_EQ(default_in_flight(d, 30), 132u * 32u);
+    EXPECT_EQ(default_in_flight(d, 64), 132u * 2048u / 64u);
     EXPECT_GT(batch_device_bytes(300), 300u * 20u * sizeof(double));
     EXPECT_GT(batch_device_bytes(301), batch_device_bytes(300));
     // A small memory bounds it: half the memory over one system's bytes.
