@@ -251,6 +251,11 @@ struct SharedKinematics {
         cache[7 * n + k] = v.wy[i];
         cache[8 * n + k] = v.wz[i];
     }
+    DUSTGROW_HD Vec3 position(std::uint32_t j) const {
+        const double* c = cache + (j - begin);
+        return {c[0], c[n], c[2 * n]};
+    }
+    DUSTGROW_HD double radius(std::uint32_t j) const { return cache[9 * n + (j - begin)]; }
     DUSTGROW_HD MonomerKinematics operator()(std::uint32_t j) const {
         const double* c = cache + (j - begin);
         return {{c[0], c[n], c[2 * n]},

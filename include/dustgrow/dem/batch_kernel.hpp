@@ -80,6 +80,9 @@ struct BatchViewKinematics {
     DUSTGROW_HD MonomerKinematics operator()(std::uint32_t j) const {
         return batch_kinematics(*v, j);
     }
+    /// What a far pair needs: the position and the radius alone.
+    DUSTGROW_HD Vec3 position(std::uint32_t j) const { return {v->x[j], v->y[j], v->z[j]}; }
+    DUSTGROW_HD double radius(std::uint32_t j) const { return v->radius_cm[j]; }
 };
 
 /// Half a kick of monomer i (System::half_kick()'s expressions).
@@ -128,25 +131,27 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
         if (j == i) {
             continue;
         }
-        const MonomerKinematics other = kinematics(j);
+        // The position and radius first: a far pair needs no more.
+        const Vec3 there = kinematics.position(j);
+        const double radius_j = kinematics.radius(j);
         const bool first = i < j; // i is the pair's a
-        const MonomerKinematics& a = first ? me : other;
-        const MonomerKinematics& b = first ? other : me;
-        const Vec3 separation = b.position_cm - a.position_cm;
+        const double radius_a = first ? me.radius_cm : radius_j;
+        const double radius_b = first ? radius_j : me.radius_cm;
+        const Vec3 separation = first ? there - me.position_cm : me.position_cm - there;
         const double distance_squared = norm_squared(separation);
         if (culled && i != exact && j != exact &&
             distance_squared >
-                vdw_cutoff_distance_squared(a.radius_cm, b.radius_cm, c.vdw_cutoff_radii)) {
+                vdw_cutoff_distance_squared(radius_a, radius_b, c.vdw_cutoff_radii)) {
             continue;
         }
-        const double radius_sum = a.radius_cm + b.radius_cm;
+        const double radius_sum = radius_a + radius_b;
         if (!is_near_pair(distance_squared, radius_sum, c)) {
-            // pair_forces()'s far branch, without the distance and the
-            // history lookup only a near pair needs; its zero torque still
-            // added, as the whole call added it (the sums' bits, signed
-            // zeros included).
-            const Vec3 f = far_pair_force_on_a(a.radius_cm, b.radius_cm, separation,
-                                               distance_squared, radius_sum, c);
+            // pair_forces()'s far branch, without the distance, the other
+            // monomer's motion and the history lookup only a near pair
+            // needs; its zero torque still added, as the whole call added it
+            // (the sums' bits, signed zeros included).
+            const Vec3 f = far_pair_force_on_a(radius_a, radius_b, separation, distance_squared,
+                                               radius_sum, c);
             if (first) {
                 force += f;
             } else {
@@ -155,6 +160,9 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
             torque += Vec3{0.0, 0.0, 0.0};
             continue;
         }
+        const MonomerKinematics other = kinematics(j);
+        const MonomerKinematics& a = first ? me : other;
+        const MonomerKinematics& b = first ? other : me;
         // ∞: a pair absent from the table has just touched.
         double previous = static_cast<double>(INFINITY);
         if (history == BatchHistory::current_distance) {
