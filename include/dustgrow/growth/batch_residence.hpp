@@ -7,8 +7,8 @@
 /// once at its end. Between the launches of one advance() (one per energy
 /// check, every 1024 steps) only the systems' records (BatchCollisionState,
 /// the overflow flags) travel, and a system's arrays come back only when the
-/// host reads them (its end, a failure's words, a relaxation's early end rule
-/// and checkpoints): BatchCollisions::host_current().
+/// host reads them (its end, a failure's words, a relaxation's checkpoint):
+/// BatchCollisions::host_current().
 ///
 /// The logic is one template over the memory it lives in, so that what the
 /// CUDA back end does with device memory (src/cuda/batch_engine.cu) is tested
