@@ -215,6 +215,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "usage: dustgrow_gpu_check OUTDIR [--host-only] [--quick]\n");
         return 2;
     }
+    const Clock::time_point program_start = Clock::now();
     const std::string out = argv[1];
     bool host_only = !DUSTGROW_GPU_CHECK_CUDA;
     bool quick = false;
@@ -526,6 +527,12 @@ int main(int argc, char** argv) {
         // 5 minutes include the build).
         const std::uint64_t steps = quick ? 1024 : n <= 30 ? 4096 : n <= 100 ? 2048 : 1024;
         for (const std::uint32_t b : collision_batches) {
+            // The script's 5 minutes (the build included) leave room for a
+            // rerun: rows still to come after 150 s of this program are skipped.
+            if (seconds(program_start) > 150.0) {
+                collisions << "| " << n << " | " << b << " | skipped (time) | | |\n";
+                continue;
+            }
             double host_rate = 0.0;
             if (b == 1) {
                 host_rate = collision_rate(BatchBackend::host, one, 1, steps);
