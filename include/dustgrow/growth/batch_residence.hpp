@@ -108,7 +108,7 @@ public:
                 }
                 b.capacity = grown;
             }
-            if (bytes != 0) {
+            if (bytes != 0 && !f.scratch) { // scratch is written before it is read
                 memory_.to_device(b.device, f.host, bytes);
             }
             f.device = b.device;
@@ -171,8 +171,9 @@ public:
     std::string download() override {
         for (const Field& f : fields_) {
             // Not the records and flags: they came back with run(), and the
-            // host has judged (changed) the records since.
-            if (f.changes && f.extent != Extent::records && f.extent != Extent::overflow) {
+            // host has judged (changed) the records since. Nor scratch.
+            if (f.changes && !f.scratch && f.extent != Extent::records &&
+                f.extent != Extent::overflow) {
                 const std::size_t bytes = f.element * count(f.extent);
                 if (bytes != 0) {
                     memory_.to_host(f.host, f.device, bytes);
@@ -191,8 +192,8 @@ private:
         Extent extent;
         bool changes; ///< the kernels write it (else uploaded only)
         /// Meaningful only within a step or a pause (the drift's errors,
-        /// E_low's shares): download_system() leaves it; download() brings
-        /// it back with the rest.
+        /// E_low's shares), always written before it is read: it never
+        /// travels (allocated only; the host's copy is left stale).
         bool scratch;
     };
     struct Buffer {
