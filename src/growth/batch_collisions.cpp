@@ -252,10 +252,17 @@ void measure_system_energy(const BatchView& v, const BatchCollisionView& c, std:
     }
 }
 
-/// The host loop's kernels for system s (the CUDA kernel's, a monomer at a
-/// time): its steps until it needs the host, then E_low's parts and W where
-/// wanted (batch_energy_wanted()).
-void run_system(const BatchView& v, const BatchCollisionView& c, std::uint32_t s) {
+/// How the host loop evaluates a system's forces: each pair once
+/// (batch_system_forces(), the host back end), or a monomer at a time
+/// (batch_monomer_forces(), as the CUDA kernel does: the emulated device).
+/// The same bits.
+enum class ForceLoopShape { pairs_once, per_monomer };
+
+/// The host loop's kernels for system s (the CUDA kernel's): its steps until
+/// it needs the host, then E_low's parts and W where wanted
+/// (batch_energy_wanted()).
+void run_system(const BatchView& v, const BatchCollisionView& c, std::uint32_t s,
+                ForceLoopShape shape) {
     const std::uint32_t begin = v.offset[s];
     const std::uint32_t end = v.offset[s + 1];
     BatchCollisionState& st = c.state[s];
@@ -266,8 +273,14 @@ void run_system(const BatchView& v, const BatchCollisionView& c, std::uint32_t s
         for (std::uint32_t i = begin; i < end; ++i) {
             batch_collision_drift(v, c, s, i);
         }
-        for (std::uint32_t i = begin; i < end; ++i) {
-            batch_monomer_forces(v, s, i, BatchHistory::table);
+        if (shape == ForceLoopShape::pairs_once) {
+            thread_local std::vector<std::uint32_t> contacts;
+            contacts.resize(std::max<std::size_t>(contacts.size(), end - begin));
+            batch_system_forces(v, s, BatchHistory::table, contacts.data());
+        } else {
+            for (std::uint32_t i = begin; i < end; ++i) {
+                batch_monomer_forces(v, s, i, BatchHistory::table);
+            }
         }
         ++v.evaluations[s];
         for (std::uint32_t i = begin; i < end; ++i) {
@@ -287,19 +300,21 @@ void run_system(const BatchView& v, const BatchCollisionView& c, std::uint32_t s
 
 /// Every system of the views, each alone on a thread: the kernels touch only
 /// its own monomers and records, so any thread count gives the same bits.
-void run_systems(const BatchView& v, const BatchCollisionView& c, int threads) {
+void run_systems(const BatchView& v, const BatchCollisionView& c, int threads,
+                 ForceLoopShape shape) {
     const auto systems = static_cast<std::ptrdiff_t>(v.systems);
 #if DUSTGROW_HAVE_OPENMP
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1 && systems > 1)
 #endif
     for (std::ptrdiff_t s = 0; s < systems; ++s) {
-        run_system(v, c, static_cast<std::uint32_t>(s));
+        run_system(v, c, static_cast<std::uint32_t>(s), shape);
     }
 }
 
-/// Host memory standing in for a device's (emulate_device()): the host
-/// loop's kernels on the resident copy, the host's stale arrays poisoned
-/// (all bits set: NaN doubles, empty history slots).
+/// Host memory standing in for a device's (emulate_device()): the CUDA
+/// kernel's loop shape (a monomer at a time) on the resident copy, the
+/// host's stale arrays poisoned (all bits set: NaN doubles, empty history
+/// slots).
 struct EmulatedMemory {
     int threads = 1;
     void* allocate(std::size_t bytes) { return std::malloc(bytes); }
@@ -312,7 +327,7 @@ struct EmulatedMemory {
     }
     std::string error() const { return {}; }
     void launch(const BatchView& v, const BatchCollisionView& c, std::uint32_t) {
-        run_systems(v, c, threads);
+        run_systems(v, c, threads, ForceLoopShape::per_monomer);
     }
     void host_is_stale(void* host, std::size_t bytes) { std::memset(host, 0xff, bytes); }
 };
@@ -335,7 +350,7 @@ void BatchCollisions::run_kernels() {
         std::fill(host_stale_.begin(), host_stale_.end(), std::uint8_t{1});
         return;
     }
-    run_systems(engine_.view(), collision_view(), threads_);
+    run_systems(engine_.view(), collision_view(), threads_, ForceLoopShape::pairs_once);
 }
 
 void BatchCollisions::host_current(std::uint32_t k) const {

@@ -222,6 +222,55 @@ TEST(BatchEngine, ASystemsBitsDoNotDependOnItsBatchOrOnTheStepSplit) {
 }
 
 // A monomer with more contacts than the history table holds is reported.
+// The host back end's loop (batch_system_forces(): each pair once, added to
+// both monomers) against the per-monomer kernels the CUDA back end runs:
+// every force, torque and history entry bit for bit, from the table after
+// steps (contacts made and lost, the shaken scenes) and from the current
+// distances, on every scene (contacts, the cut-off, an exact monomer).
+TEST(BatchEngine, EachPairOnceGivesThePerMonomerKernelsBits) {
+    int with_contacts = 0;
+    for (const Scene& scene : scenes()) {
+        for (const BatchHistory history : {BatchHistory::table, BatchHistory::current_distance}) {
+            SCOPED_TRACE(scene.name + (history == BatchHistory::table ? ", table" : ", distances"));
+            BatchEngine monomers;
+            BatchEngine pairs;
+            const double dt = 5.0 * paper_dt(scene.state, 30.0); // moves enough in 40 steps
+            monomers.add(scene.state, scene.coefficients, dt);
+            pairs.add(scene.state, scene.coefficients, dt);
+            monomers.step(40);
+            pairs.step(40);
+            const BatchView a = monomers.view();
+            const BatchView b = pairs.view();
+            for (std::uint32_t i = 0; i < monomers.monomers(); ++i) {
+                batch_monomer_forces(a, 0, i, history);
+            }
+            std::vector<std::uint32_t> contacts(pairs.monomers());
+            batch_system_forces(b, 0, history, contacts.data());
+            ++a.evaluations[0];
+            ++b.evaluations[0];
+            const ParticleState p = monomers.particles(0);
+            const ParticleState q = pairs.particles(0);
+            for (const auto member : {&ParticleState::fx, &ParticleState::fy, &ParticleState::fz,
+                                      &ParticleState::tx, &ParticleState::ty, &ParticleState::tz}) {
+                EXPECT_TRUE(testing::same_bits(p.*member, q.*member));
+            }
+            const ContactList x = monomers.contacts(0);
+            const ContactList y = pairs.contacts(0);
+            ASSERT_EQ(x.size(), y.size());
+            for (std::size_t k = 0; k < x.size(); ++k) {
+                EXPECT_EQ(x[k].a, y[k].a);
+                EXPECT_EQ(x[k].b, y[k].b);
+                EXPECT_EQ(std::memcmp(&x[k].distance_cm, &y[k].distance_cm, sizeof(double)), 0);
+            }
+            const std::size_t table = std::size_t{monomers.monomers()} * monomers.slots();
+            EXPECT_EQ(std::memcmp(a.partner[1], b.partner[1], table * sizeof(std::uint32_t)), 0);
+            EXPECT_EQ(std::memcmp(a.partner[0], b.partner[0], table * sizeof(std::uint32_t)), 0);
+            with_contacts += x.empty() ? 0 : 1;
+        }
+    }
+    EXPECT_GE(with_contacts, 12);
+}
+
 TEST(BatchEngine, MoreContactsThanSlotsIsReported) {
     const ParticleState lattice = testing::lattice(27, 1.999); // the centre touches 6
     const PairCoefficients c = paper_coefficients(lattice);

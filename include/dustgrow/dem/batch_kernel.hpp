@@ -205,6 +205,109 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
     v.tz[i] = torque.z;
 }
 
+/// Every monomer's batch_monomer_forces() of system s at once, each pair
+/// evaluated once instead of on both sides: the host back end's loop. Rows
+/// i = begin, begin + 1, … evaluate their pairs (i, j > i) in ascending j and
+/// add each to both monomers at once; so monomer j receives its pairs with
+/// k < j from the rows before its own, in ascending k, and then its own row's,
+/// which is batch_monomer_forces()'s order: the same operations in the same
+/// order on every sum and history entry, the same bits (tested against the
+/// per-monomer kernels, which the CUDA back end runs). `contacts`: a scratch
+/// of at least the system's monomers.
+inline void batch_system_forces(const BatchView& v, std::uint32_t s, BatchHistory history,
+                                std::uint32_t* contacts) {
+    const std::uint32_t begin = v.offset[s];
+    const std::uint32_t end = v.offset[s + 1];
+    const PairCoefficients& c = v.coefficients[s];
+    const std::uint32_t parity = static_cast<std::uint32_t>(v.evaluations[s] & 1u);
+    const bool culled = c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0;
+    const std::uint32_t exact =
+        c.exact_index == no_exact_index ? no_exact_index : begin + c.exact_index;
+    for (std::uint32_t i = begin; i < end; ++i) {
+        v.fx[i] = 0.0;
+        v.fy[i] = 0.0;
+        v.fz[i] = 0.0;
+        v.tx[i] = 0.0;
+        v.ty[i] = 0.0;
+        v.tz[i] = 0.0;
+        contacts[i - begin] = 0;
+    }
+    const auto add = [&](std::uint32_t i, const Vec3& force, const Vec3& torque, bool plus) {
+        if (plus) {
+            v.fx[i] += force.x;
+            v.fy[i] += force.y;
+            v.fz[i] += force.z;
+        } else {
+            v.fx[i] -= force.x;
+            v.fy[i] -= force.y;
+            v.fz[i] -= force.z;
+        }
+        v.tx[i] += torque.x;
+        v.ty[i] += torque.y;
+        v.tz[i] += torque.z;
+    };
+    const auto enter = [&](std::uint32_t i, std::uint32_t j, double distance) {
+        std::uint32_t& count = contacts[i - begin];
+        if (count < v.slots) {
+            v.partner[parity ^ 1u][static_cast<std::size_t>(i) * v.slots + count] = j;
+            v.distance[parity ^ 1u][static_cast<std::size_t>(i) * v.slots + count] = distance;
+        } else {
+            v.overflow[s] = 1u;
+        }
+        ++count;
+    };
+    const Vec3 zero{0.0, 0.0, 0.0};
+    for (std::uint32_t i = begin; i < end; ++i) {
+        const Vec3 here{v.x[i], v.y[i], v.z[i]};
+        const double radius_i = v.radius_cm[i];
+        const std::uint32_t* old_partner =
+            v.partner[parity] + static_cast<std::size_t>(i) * v.slots;
+        const double* old_distance = v.distance[parity] + static_cast<std::size_t>(i) * v.slots;
+        for (std::uint32_t j = i + 1; j < end; ++j) {
+            const double radius_j = v.radius_cm[j];
+            const Vec3 separation = Vec3{v.x[j], v.y[j], v.z[j]} - here;
+            const double distance_squared = norm_squared(separation);
+            if (culled && i != exact && j != exact &&
+                distance_squared >
+                    vdw_cutoff_distance_squared(radius_i, radius_j, c.vdw_cutoff_radii)) {
+                continue;
+            }
+            const double radius_sum = radius_i + radius_j;
+            if (!is_near_pair(distance_squared, radius_sum, c)) {
+                const Vec3 f = far_pair_force_on_a(radius_i, radius_j, separation, distance_squared,
+                                                   radius_sum, c);
+                add(i, f, zero, true);
+                add(j, f, zero, false);
+                continue;
+            }
+            double previous = static_cast<double>(INFINITY);
+            if (history == BatchHistory::current_distance) {
+                previous = std::sqrt(distance_squared);
+            } else {
+                for (std::uint32_t k = 0; k < v.slots && old_partner[k] != batch_no_partner; ++k) {
+                    if (old_partner[k] == j) {
+                        previous = old_distance[k];
+                        break;
+                    }
+                }
+            }
+            const PairForces f = near_pair_forces(batch_kinematics(v, i), batch_kinematics(v, j),
+                                                  separation, distance_squared, previous, c);
+            add(i, f.force_on_a_dyn, f.torque_on_a_dyn_cm, true);
+            add(j, f.force_on_a_dyn, f.torque_on_b_dyn_cm, false);
+            if (f.in_contact) {
+                enter(i, j, f.distance_cm);
+                enter(j, i, f.distance_cm);
+            }
+        }
+    }
+    for (std::uint32_t i = begin; i < end; ++i) {
+        for (std::uint32_t k = contacts[i - begin]; k < v.slots; ++k) {
+            v.partner[parity ^ 1u][static_cast<std::size_t>(i) * v.slots + k] = batch_no_partner;
+        }
+    }
+}
+
 /// batch_monomer_forces() reading the view.
 DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s, std::uint32_t i,
                                              BatchHistory history) {
