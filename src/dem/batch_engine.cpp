@@ -230,10 +230,9 @@ BatchView BatchEngine::view() {
 }
 
 void BatchEngine::evaluate(std::uint32_t s, BatchHistory history) {
-    const BatchView v = view();
-    for (std::uint32_t i = offset_[s]; i < offset_[s + 1]; ++i) {
-        batch_monomer_forces(v, s, i, history);
-    }
+    // Each pair once (the per-monomer kernels' bits: batch_system_forces()).
+    contacts_.resize(std::max<std::size_t>(contacts_.size(), offset_[s + 1] - offset_[s]));
+    batch_system_forces(view(), s, history, contacts_.data());
     ++evaluations_[s]; // the table just written becomes the one read next
 }
 

@@ -4,7 +4,9 @@
 /// The batched engine (issue 17), host back end: B independent systems of any
 /// sizes in one structure-of-arrays layout (batch_kernel.hpp), each stepped
 /// with velocity Verlet (physics.md §5, System's expressions) through the
-/// per-monomer kernels that the CUDA back end runs as well.
+/// per-monomer kernels that the CUDA back end runs as well, but for the
+/// forces, which the host evaluates a pair at a time, each pair once
+/// (batch_system_forces(): the per-monomer kernels' bits, tested).
 ///
 /// Determinism: a system's trajectory depends on its own state and
 /// coefficients only, never on B, on which systems share the batch, on how
@@ -106,6 +108,7 @@ private:
     std::vector<std::uint32_t> partner_[2];
     AlignedVector distance_[2];
     std::vector<std::uint32_t> overflow_;
+    std::vector<std::uint32_t> contacts_; ///< evaluate()'s per-monomer contact counts
 };
 
 } // namespace dustgrow
