@@ -79,6 +79,9 @@ std::uint32_t BatchEngine::append(const ParticleState& p, PairCoefficients coeff
             "monomers in the batch", std::to_string(x_.size() + n),
             "[1, " + std::to_string(std::numeric_limits<std::uint32_t>::max() / slots_) + ")");
     }
+    if (contacts_.size() < n) { // evaluate()'s scratch: the largest system's monomers
+        contacts_.resize(n);
+    }
     const auto append = [](AlignedVector& to, const AlignedVector& from) {
         to.insert(to.end(), from.begin(), from.end());
     };
@@ -231,7 +234,6 @@ BatchView BatchEngine::view() {
 
 void BatchEngine::evaluate(std::uint32_t s, BatchHistory history) {
     // Each pair once (the per-monomer kernels' bits: batch_system_forces()).
-    contacts_.resize(std::max<std::size_t>(contacts_.size(), offset_[s + 1] - offset_[s]));
     batch_system_forces(view(), s, history, contacts_.data());
     ++evaluations_[s]; // the table just written becomes the one read next
 }

@@ -266,16 +266,17 @@ void run_system(const BatchView& v, const BatchCollisionView& c, std::uint32_t s
     const std::uint32_t begin = v.offset[s];
     const std::uint32_t end = v.offset[s + 1];
     BatchCollisionState& st = c.state[s];
-    if (!batch_collision_runs(st)) { // it did not step: nothing new to measure
-        return;
+    thread_local std::vector<std::uint32_t> contacts; // batch_system_forces()'s scratch
+    if (shape == ForceLoopShape::pairs_once && contacts.size() < end - begin) {
+        contacts.resize(end - begin);
     }
+    bool stepped = false;
     while (batch_collision_runs(st)) {
+        stepped = true;
         for (std::uint32_t i = begin; i < end; ++i) {
             batch_collision_drift(v, c, s, i);
         }
         if (shape == ForceLoopShape::pairs_once) {
-            thread_local std::vector<std::uint32_t> contacts;
-            contacts.resize(std::max<std::size_t>(contacts.size(), end - begin));
             batch_system_forces(v, s, BatchHistory::table, contacts.data());
         } else {
             for (std::uint32_t i = begin; i < end; ++i) {
@@ -288,7 +289,7 @@ void run_system(const BatchView& v, const BatchCollisionView& c, std::uint32_t s
         }
         batch_collision_events(v, c, s);
     }
-    if (batch_energy_wanted(st)) {
+    if (stepped && batch_energy_wanted(st)) { // a system that did not step has nothing new
         measure_system_energy(v, c, s);
         batch_relaxation_rule_inputs(v, c, s);
         batch_system_rounding_work(v, c, s);
@@ -345,7 +346,7 @@ void BatchCollisions::emulate_device() {
 void BatchCollisions::run_kernels() {
     if (residence_) {
         if (const std::string error = residence_->run(); !error.empty()) {
-            throw Error("the " + std::string(to_string(backend_)) + " back end failed: " + error);
+            throw back_end_error("failed", error);
         }
         std::fill(host_stale_.begin(), host_stale_.end(), std::uint8_t{1});
         return;
@@ -353,13 +354,16 @@ void BatchCollisions::run_kernels() {
     run_systems(engine_.view(), collision_view(), threads_, ForceLoopShape::pairs_once);
 }
 
+Error BatchCollisions::back_end_error(const std::string& what, const std::string& error) const {
+    return Error("the " + std::string(to_string(backend_)) + " back end " + what + ": " + error);
+}
+
 void BatchCollisions::host_current(std::uint32_t k) const {
     if (!resident_ || host_stale_[k] == 0) {
         return;
     }
     if (const std::string error = residence_->download_system(k); !error.empty()) {
-        throw Error("the " + std::string(to_string(backend_)) + " back end failed to copy system " +
-                    std::to_string(k) + " back: " + error);
+        throw back_end_error("failed to copy system " + std::to_string(k) + " back", error);
     }
     host_stale_[k] = 0;
 }
@@ -467,8 +471,7 @@ void BatchCollisions::advance(std::uint64_t max_steps) {
             batch.resident_ = false;
             const std::string error = batch.residence_->download();
             if (!error.empty() && std::uncaught_exceptions() == exceptions) {
-                throw Error("the " + std::string(to_string(batch.backend_)) +
-                            " back end failed to give the batch back: " + error);
+                throw batch.back_end_error("failed to give the batch back", error);
             }
         }
     } bring_back{*this};
@@ -477,8 +480,7 @@ void BatchCollisions::advance(std::uint64_t max_steps) {
         if (const std::string error =
                 residence_->upload(engine_.view(), collision_view(), engine_.monomers());
             !error.empty()) {
-            throw Error("the " + std::string(to_string(backend_)) +
-                        " back end failed to take the batch: " + error);
+            throw back_end_error("failed to take the batch", error);
         }
         resident_ = true;
     }

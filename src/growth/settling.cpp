@@ -2,6 +2,7 @@
 #include "dustgrow/growth/settling.hpp"
 
 #include "dustgrow/core/vec3.hpp"
+#include "dustgrow/growth/graph_signature.hpp"
 #include "dustgrow/growth/internal_energy.hpp"
 #include "dustgrow/physics/pair_kernel.hpp"
 
@@ -18,10 +19,9 @@ double internal_kinetic_energy_erg(const ParticleState& p) {
 }
 
 std::uint64_t contact_graph_signature(const ContactList& contacts) {
-    std::uint64_t signature = 0xcbf29ce484222325ULL ^ contacts.size();
+    std::uint64_t signature = graph_signature_start(contacts.size());
     for (const Contact& c : contacts) {
-        signature =
-            (signature ^ ((static_cast<std::uint64_t>(c.a) << 32) | c.b)) * 0x100000001b3ULL;
+        signature = graph_signature_add(signature, c.a, c.b);
     }
     return signature;
 }

@@ -108,7 +108,7 @@ private:
     std::vector<std::uint32_t> partner_[2];
     AlignedVector distance_[2];
     std::vector<std::uint32_t> overflow_;
-    std::vector<std::uint32_t> contacts_; ///< evaluate()'s per-monomer contact counts
+    std::vector<std::uint32_t> contacts_; ///< evaluate()'s contact counts (largest system)
 };
 
 } // namespace dustgrow

@@ -105,6 +105,71 @@ DUSTGROW_HD inline void batch_drift(const BatchView& v, std::uint32_t s, std::ui
     v.z[i] = v.z[i] + dt * v.vz[i];
 }
 
+/// System s's van der Waals cut-off as both force loops apply it (the CPU
+/// loop's rule): a pair beyond it is culled unless one of its monomers is the
+/// exact one.
+struct BatchCutoff {
+    bool on = false;
+    std::uint32_t exact = no_exact_index; ///< an index into the batch
+    DUSTGROW_HD bool culls(std::uint32_t a, std::uint32_t b, double distance_squared,
+                           double radius_a_cm, double radius_b_cm,
+                           const PairCoefficients& c) const {
+        return on && a != exact && b != exact &&
+               distance_squared >
+                   vdw_cutoff_distance_squared(radius_a_cm, radius_b_cm, c.vdw_cutoff_radii);
+    }
+};
+
+DUSTGROW_HD inline BatchCutoff batch_cutoff(const BatchView& v, std::uint32_t s) {
+    const PairCoefficients& c = v.coefficients[s];
+    return {c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0,
+            c.exact_index == no_exact_index ? no_exact_index : v.offset[s] + c.exact_index};
+}
+
+/// d_prev of the near pair (i, j) at an evaluation reading table `parity`:
+/// j's entry in i's table (∞ for a pair absent from it, which has just
+/// touched), or, setting up, its current distance. Both sides of a pair hold
+/// the same distance, so either side's table gives the same value.
+DUSTGROW_HD inline double batch_previous_distance(const BatchView& v, std::uint32_t parity,
+                                                  std::uint32_t i, std::uint32_t j,
+                                                  BatchHistory history, double distance_squared) {
+    if (history == BatchHistory::current_distance) {
+        return std::sqrt(distance_squared);
+    }
+    const std::uint32_t* partner = v.partner[parity] + static_cast<std::size_t>(i) * v.slots;
+    for (std::uint32_t k = 0; k < v.slots && partner[k] != batch_no_partner; ++k) {
+        if (partner[k] == j) {
+            return v.distance[parity][static_cast<std::size_t>(i) * v.slots + k];
+        }
+    }
+    return static_cast<double>(INFINITY);
+}
+
+/// Partner j at `distance_cm` as monomer i's next entry (`count` so far) of
+/// the table an evaluation reading `parity` writes; past the slots, system s
+/// is flagged (its history would be incomplete).
+DUSTGROW_HD inline void batch_enter_contact(const BatchView& v, std::uint32_t s,
+                                            std::uint32_t parity, std::uint32_t i,
+                                            std::uint32_t& count, std::uint32_t j,
+                                            double distance_cm) {
+    if (count < v.slots) {
+        const std::size_t e = static_cast<std::size_t>(i) * v.slots + count;
+        v.partner[parity ^ 1u][e] = j;
+        v.distance[parity ^ 1u][e] = distance_cm;
+    } else {
+        v.overflow[s] = 1u;
+    }
+    ++count;
+}
+
+/// The rest of monomer i's entries in that table emptied, after its `count`.
+DUSTGROW_HD inline void batch_close_contacts(const BatchView& v, std::uint32_t parity,
+                                             std::uint32_t i, std::uint32_t count) {
+    for (std::uint32_t k = count; k < v.slots; ++k) {
+        v.partner[parity ^ 1u][static_cast<std::size_t>(i) * v.slots + k] = batch_no_partner;
+    }
+}
+
 /// Force, torque and history entries of monomer i of system s: the sum over
 /// the system's other monomers in ascending order (see the file's comment).
 /// The van der Waals cut-off (vdw_cutoff_radii > 0) culls a pair beyond it
@@ -116,13 +181,7 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
     const std::uint32_t end = v.offset[s + 1];
     const PairCoefficients& c = v.coefficients[s];
     const std::uint32_t parity = static_cast<std::uint32_t>(v.evaluations[s] & 1u);
-    const std::uint32_t* old_partner = v.partner[parity] + static_cast<std::size_t>(i) * v.slots;
-    const double* old_distance = v.distance[parity] + static_cast<std::size_t>(i) * v.slots;
-    std::uint32_t* new_partner = v.partner[parity ^ 1u] + static_cast<std::size_t>(i) * v.slots;
-    double* new_distance = v.distance[parity ^ 1u] + static_cast<std::size_t>(i) * v.slots;
-    const bool culled = c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0;
-    const std::uint32_t exact =
-        c.exact_index == no_exact_index ? no_exact_index : begin + c.exact_index;
+    const BatchCutoff cutoff = batch_cutoff(v, s);
     const MonomerKinematics me = kinematics(i);
     Vec3 force;
     Vec3 torque;
@@ -139,9 +198,7 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
         const double radius_b = first ? radius_j : me.radius_cm;
         const Vec3 separation = first ? there - me.position_cm : me.position_cm - there;
         const double distance_squared = norm_squared(separation);
-        if (culled && i != exact && j != exact &&
-            distance_squared >
-                vdw_cutoff_distance_squared(radius_a, radius_b, c.vdw_cutoff_radii)) {
+        if (cutoff.culls(i, j, distance_squared, radius_a, radius_b, c)) {
             continue;
         }
         const double radius_sum = radius_a + radius_b;
@@ -163,18 +220,7 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
         const MonomerKinematics other = kinematics(j);
         const MonomerKinematics& a = first ? me : other;
         const MonomerKinematics& b = first ? other : me;
-        // ∞: a pair absent from the table has just touched.
-        double previous = static_cast<double>(INFINITY);
-        if (history == BatchHistory::current_distance) {
-            previous = std::sqrt(distance_squared);
-        } else {
-            for (std::uint32_t k = 0; k < v.slots && old_partner[k] != batch_no_partner; ++k) {
-                if (old_partner[k] == j) {
-                    previous = old_distance[k];
-                    break;
-                }
-            }
-        }
+        const double previous = batch_previous_distance(v, parity, i, j, history, distance_squared);
         const PairForces f =
             near_pair_forces(a, b, separation, distance_squared, previous, c); // pair_forces()'s
         if (first) {
@@ -185,18 +231,10 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
             torque += f.torque_on_b_dyn_cm;
         }
         if (f.in_contact) {
-            if (contacts < v.slots) {
-                new_partner[contacts] = j;
-                new_distance[contacts] = f.distance_cm;
-            } else {
-                v.overflow[s] = 1u;
-            }
-            ++contacts;
+            batch_enter_contact(v, s, parity, i, contacts, j, f.distance_cm);
         }
     }
-    for (std::uint32_t k = contacts; k < v.slots; ++k) {
-        new_partner[k] = batch_no_partner;
-    }
+    batch_close_contacts(v, parity, i, contacts);
     v.fx[i] = force.x;
     v.fy[i] = force.y;
     v.fz[i] = force.z;
@@ -220,9 +258,7 @@ inline void batch_system_forces(const BatchView& v, std::uint32_t s, BatchHistor
     const std::uint32_t end = v.offset[s + 1];
     const PairCoefficients& c = v.coefficients[s];
     const std::uint32_t parity = static_cast<std::uint32_t>(v.evaluations[s] & 1u);
-    const bool culled = c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0;
-    const std::uint32_t exact =
-        c.exact_index == no_exact_index ? no_exact_index : begin + c.exact_index;
+    const BatchCutoff cutoff = batch_cutoff(v, s);
     for (std::uint32_t i = begin; i < end; ++i) {
         v.fx[i] = 0.0;
         v.fy[i] = 0.0;
@@ -246,30 +282,15 @@ inline void batch_system_forces(const BatchView& v, std::uint32_t s, BatchHistor
         v.ty[i] += torque.y;
         v.tz[i] += torque.z;
     };
-    const auto enter = [&](std::uint32_t i, std::uint32_t j, double distance) {
-        std::uint32_t& count = contacts[i - begin];
-        if (count < v.slots) {
-            v.partner[parity ^ 1u][static_cast<std::size_t>(i) * v.slots + count] = j;
-            v.distance[parity ^ 1u][static_cast<std::size_t>(i) * v.slots + count] = distance;
-        } else {
-            v.overflow[s] = 1u;
-        }
-        ++count;
-    };
     const Vec3 zero{0.0, 0.0, 0.0};
     for (std::uint32_t i = begin; i < end; ++i) {
         const Vec3 here{v.x[i], v.y[i], v.z[i]};
         const double radius_i = v.radius_cm[i];
-        const std::uint32_t* old_partner =
-            v.partner[parity] + static_cast<std::size_t>(i) * v.slots;
-        const double* old_distance = v.distance[parity] + static_cast<std::size_t>(i) * v.slots;
         for (std::uint32_t j = i + 1; j < end; ++j) {
             const double radius_j = v.radius_cm[j];
             const Vec3 separation = Vec3{v.x[j], v.y[j], v.z[j]} - here;
             const double distance_squared = norm_squared(separation);
-            if (culled && i != exact && j != exact &&
-                distance_squared >
-                    vdw_cutoff_distance_squared(radius_i, radius_j, c.vdw_cutoff_radii)) {
+            if (cutoff.culls(i, j, distance_squared, radius_i, radius_j, c)) {
                 continue;
             }
             const double radius_sum = radius_i + radius_j;
@@ -280,31 +301,20 @@ inline void batch_system_forces(const BatchView& v, std::uint32_t s, BatchHistor
                 add(j, f, zero, false);
                 continue;
             }
-            double previous = static_cast<double>(INFINITY);
-            if (history == BatchHistory::current_distance) {
-                previous = std::sqrt(distance_squared);
-            } else {
-                for (std::uint32_t k = 0; k < v.slots && old_partner[k] != batch_no_partner; ++k) {
-                    if (old_partner[k] == j) {
-                        previous = old_distance[k];
-                        break;
-                    }
-                }
-            }
+            const double previous =
+                batch_previous_distance(v, parity, i, j, history, distance_squared);
             const PairForces f = near_pair_forces(batch_kinematics(v, i), batch_kinematics(v, j),
                                                   separation, distance_squared, previous, c);
             add(i, f.force_on_a_dyn, f.torque_on_a_dyn_cm, true);
             add(j, f.force_on_a_dyn, f.torque_on_b_dyn_cm, false);
             if (f.in_contact) {
-                enter(i, j, f.distance_cm);
-                enter(j, i, f.distance_cm);
+                batch_enter_contact(v, s, parity, i, contacts[i - begin], j, f.distance_cm);
+                batch_enter_contact(v, s, parity, j, contacts[j - begin], i, f.distance_cm);
             }
         }
     }
     for (std::uint32_t i = begin; i < end; ++i) {
-        for (std::uint32_t k = contacts[i - begin]; k < v.slots; ++k) {
-            v.partner[parity ^ 1u][static_cast<std::size_t>(i) * v.slots + k] = batch_no_partner;
-        }
+        batch_close_contacts(v, parity, i, contacts[i - begin]);
     }
 }
 

@@ -15,6 +15,7 @@
 /// without FMA contraction, E_low's included, whose logarithm is
 /// portable_log(), never a library's).
 
+#include "dustgrow/core/error.hpp"
 #include "dustgrow/dem/batch_engine.hpp"
 #include "dustgrow/dem/particles.hpp"
 #include "dustgrow/growth/batch_backend.hpp"
@@ -144,6 +145,8 @@ private:
     /// Makes the host's copy of system k's arrays current (a download from
     /// the residence, while the batch lives there and k has moved since).
     void host_current(std::uint32_t k) const;
+    /// "the cuda back end WHAT: ERROR", for a residence's failure.
+    Error back_end_error(const std::string& what, const std::string& error) const;
     /// The host's part after the kernels: failures, energy checks, stops, ends.
     void judge(std::uint32_t k);
     void finish(std::uint32_t k);

@@ -41,6 +41,7 @@
 #include "dustgrow/core/host_device.hpp"
 #include "dustgrow/core/vec3.hpp"
 #include "dustgrow/dem/batch_kernel.hpp"
+#include "dustgrow/growth/graph_signature.hpp"
 #include "dustgrow/growth/internal_energy.hpp"
 
 #include <cmath>
@@ -419,9 +420,9 @@ DUSTGROW_HD inline std::uint64_t batch_graph_signature(const BatchView& v, std::
     };
     std::uint64_t count = 0;
     each_contact([&](std::uint32_t, std::uint32_t) { ++count; });
-    std::uint64_t signature = 0xcbf29ce484222325ULL ^ count;
+    std::uint64_t signature = graph_signature_start(count);
     each_contact([&](std::uint32_t a, std::uint32_t b) {
-        signature = (signature ^ ((static_cast<std::uint64_t>(a) << 32) | b)) * 0x100000001b3ULL;
+        signature = graph_signature_add(signature, a, b);
     });
     return signature;
 }

@@ -137,10 +137,7 @@ public:
 
     std::string download_system(std::uint32_t s) override {
         for (const Field& f : fields_) {
-            // Not the records and flags (they came back with run()), nor
-            // scratch the host never reads per system.
-            if (!f.changes || f.scratch || f.extent == Extent::records ||
-                f.extent == Extent::overflow) {
+            if (!comes_back(f)) {
                 continue;
             }
             std::size_t first = 0;
@@ -170,10 +167,7 @@ public:
 
     std::string download() override {
         for (const Field& f : fields_) {
-            // Not the records and flags: they came back with run(), and the
-            // host has judged (changed) the records since. Nor scratch.
-            if (f.changes && !f.scratch && f.extent != Extent::records &&
-                f.extent != Extent::overflow) {
+            if (comes_back(f)) {
                 const std::size_t bytes = f.element * count(f.extent);
                 if (bytes != 0) {
                     memory_.to_host(f.host, f.device, bytes);
@@ -246,11 +240,20 @@ private:
         }
     }
 
-    /// The host's copies of what the kernels change, but the records and
-    /// flags (they travel with every run()), are now behind the residence's.
+    /// Whether the host's copy of a field falls behind at each run(): what
+    /// the kernels change, but the records and flags (they travel with every
+    /// run(), and the host judges, i.e. changes, the records after it).
+    static bool falls_behind(const Field& f) {
+        return f.changes && f.extent != Extent::records && f.extent != Extent::overflow;
+    }
+    /// Whether download() and download_system() bring a field back: what
+    /// falls behind, but scratch.
+    static bool comes_back(const Field& f) { return falls_behind(f) && !f.scratch; }
+
+    /// The host's copies of what falls behind are now behind the residence's.
     void stale_host() {
         for (const Field& f : fields_) {
-            if (f.changes && f.extent != Extent::records && f.extent != Extent::overflow) {
+            if (falls_behind(f)) {
                 memory_.host_is_stale(f.host, f.element * count(f.extent));
             }
         }
