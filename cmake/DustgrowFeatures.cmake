@@ -80,17 +80,30 @@ if(DUSTGROW_HAVE_CUDA)
     dustgrow_enable_cuda_language()
 endif()
 
-# Instruction set. The default targets x86-64-v3 (AVX2, the vector width the
-# force loop is written for) when this machine runs it; results do not depend
-# on it (no FMA contraction), only speed does. Set DUSTGROW_ARCH to "" for the
-# compiler's default or to "native".
+# Instruction set. The default is the widest of x86-64-v4 (AVX-512: eight
+# doubles, the lane count of the force loop's sums) and x86-64-v3 (AVX2) that
+# this machine runs; results do not depend on it (no FMA contraction, every
+# sum's association fixed by the source), only speed does: on this project's
+# machines (AMD EPYC) v4 makes the step 1.1-1.3x faster than v3
+# (docs/measurements/step-on-real-states.md). Set DUSTGROW_ARCH to "" for the
+# compiler's default, to "native", or to a level.
 if(NOT DEFINED CACHE{DUSTGROW_ARCH})
     set(default_arch "")
     check_cxx_compiler_flag(-march=x86-64-v3 DUSTGROW_COMPILER_HAS_X86_64_V3)
+    check_cxx_compiler_flag(-march=x86-64-v4 DUSTGROW_COMPILER_HAS_X86_64_V4)
     if(DUSTGROW_COMPILER_HAS_X86_64_V3 AND EXISTS /proc/cpuinfo)
         file(READ /proc/cpuinfo cpuinfo LIMIT 8192)
         if(cpuinfo MATCHES " avx2 " AND cpuinfo MATCHES " fma " AND cpuinfo MATCHES " bmi2 ")
             set(default_arch "x86-64-v3")
+            set(v4 TRUE)
+            foreach(flag avx512f avx512bw avx512cd avx512dq avx512vl)
+                if(NOT cpuinfo MATCHES " ${flag} ")
+                    set(v4 FALSE)
+                endif()
+            endforeach()
+            if(v4 AND DUSTGROW_COMPILER_HAS_X86_64_V4)
+                set(default_arch "x86-64-v4")
+            endif()
         endif()
     endif()
     set(DUSTGROW_ARCH "${default_arch}" CACHE STRING "-march= value (empty: compiler default)")
