@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -63,6 +64,10 @@ constexpr bool has_cutoff_paths = requires(Options o) {
 
 enum class Path { automatic, list, all_pairs };
 
+/// --list-walk-fill X: the automatic rule's threshold for this run (to
+/// calibrate it; negative: the build's default).
+double list_walk_fill_override = -1.0;
+
 template <class Options>
 Options loop_options(Path path) {
     Options options;
@@ -71,6 +76,9 @@ Options loop_options(Path path) {
         options.cutoff_path = path == Path::list        ? P::list
                               : path == Path::all_pairs ? P::all_pairs
                                                         : P::automatic;
+        if (list_walk_fill_override >= 0.0) {
+            options.list_walk_fill = list_walk_fill_override;
+        }
     }
     return options;
 }
@@ -118,6 +126,8 @@ int main(int argc, char** argv) {
     for (int k = 0; k < argc; ++k) {
         if (std::strcmp(argv[k], "--states") == 0 && k + 1 < argc) {
             dir = argv[++k];
+        } else if (std::strcmp(argv[k], "--list-walk-fill") == 0 && k + 1 < argc) {
+            list_walk_fill_override = std::atof(argv[++k]);
         } else {
             args.push_back(argv[k]);
         }
