@@ -23,6 +23,8 @@ std::string encode(const RankOffer& offer) {
         out.u64(d.memory_bytes);
         out.u32(d.multiprocessors);
         out.u32(d.threads_per_multiprocessor);
+        out.u32(d.shared_bytes_per_multiprocessor);
+        out.u32(d.shared_bytes_reserved_per_block);
     }
     return out.take();
 }
@@ -41,6 +43,8 @@ RankOffer decode_rank_offer(const std::string& bytes) {
         d.memory_bytes = in.u64();
         d.multiprocessors = in.u32();
         d.threads_per_multiprocessor = in.u32();
+        d.shared_bytes_per_multiprocessor = in.u32();
+        d.shared_bytes_reserved_per_block = in.u32();
         offer.devices.push_back(std::move(d));
     }
     return offer;

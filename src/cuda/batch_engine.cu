@@ -110,6 +110,9 @@ std::vector<BatchDevice> cuda_devices(std::string& why) {
         b.memory_bytes = p.totalGlobalMem;
         b.multiprocessors = static_cast<std::uint32_t>(p.multiProcessorCount);
         b.threads_per_multiprocessor = static_cast<std::uint32_t>(p.maxThreadsPerMultiProcessor);
+        b.shared_bytes_per_multiprocessor =
+            static_cast<std::uint32_t>(p.sharedMemPerMultiprocessor);
+        b.shared_bytes_reserved_per_block = static_cast<std::uint32_t>(p.reservedSharedMemPerBlock);
         devices.push_back(b);
     }
     return devices;
@@ -232,6 +235,7 @@ struct SharedKinematics {
     std::uint32_t begin;
     std::uint32_t n;
     static constexpr std::uint32_t doubles_per_monomer = 11;
+    static_assert(doubles_per_monomer == batch_shared_doubles_per_monomer);
     /// Radius and mass (constant over the launch).
     __device__ void load_constants(const BatchView& v, std::uint32_t i) const {
         const std::uint32_t k = i - begin;
@@ -420,10 +424,9 @@ public:
         }
         // The system in shared memory where the largest fits in the 48 KiB a
         // block has without opting in (N ≤ 558).
-        const std::size_t bytes =
-            std::size_t{SharedKinematics::doubles_per_monomer} * sizeof(double) * largest;
+        const std::uint32_t bytes = batch_shared_bytes(largest);
         const unsigned threads = std::min(threads_per_block_, batch_block_threads(largest));
-        if (!global_only_ && bytes <= 48 * 1024) {
+        if (!global_only_ && bytes != 0) {
             batch_collision_kernel<true><<<v.systems, threads, bytes>>>(v, c);
         } else {
             batch_collision_kernel<false><<<v.systems, threads>>>(v, c);

@@ -81,10 +81,22 @@ std::uint64_t batch_device_bytes(std::uint32_t monomers) {
     return per_monomer * monomers + per_system;
 }
 
+std::uint32_t batch_resident_blocks(const BatchDevice& device, std::uint32_t monomers) {
+    const std::uint32_t threads = batch_block_threads(monomers);
+    std::uint32_t blocks = batch_blocks_per_multiprocessor;
+    if (device.threads_per_multiprocessor != 0) {
+        blocks = std::min(blocks, device.threads_per_multiprocessor / threads);
+    }
+    if (const std::uint32_t shared = batch_shared_bytes(monomers);
+        shared != 0 && device.shared_bytes_per_multiprocessor != 0) {
+        blocks = std::min(blocks, device.shared_bytes_per_multiprocessor /
+                                      (shared + device.shared_bytes_reserved_per_block));
+    }
+    return std::max(blocks, 1u);
+}
+
 std::uint32_t default_in_flight(const BatchDevice& device, std::uint32_t monomers) {
-    const std::uint32_t per_multiprocessor =
-        std::min(batch_blocks_per_multiprocessor,
-                 device.threads_per_multiprocessor / batch_block_threads(monomers));
+    const std::uint32_t per_multiprocessor = batch_resident_blocks(device, monomers);
     const std::uint64_t wave =
         static_cast<std::uint64_t>(device.multiprocessors) * per_multiprocessor;
     const std::uint64_t fit = device.memory_bytes / 2 / batch_device_bytes(std::max(monomers, 1u));

@@ -127,8 +127,34 @@ TEST(WorkerPlan, DefaultInFlightIsOneWaveOfBlocksWithinHalfTheMemory) {
     EXPECT_EQ(default_in_flight(d, 10), 100000u);
 }
 
+// With the device's shared memory stated (an H100's 228 KiB per
+// multiprocessor, 1 KiB reserved per block), the systems' kinematics in shared
+// memory bound the wave where they are large: 11 doubles per monomer.
+TEST(WorkerPlan, SharedMemoryBoundsTheWaveOfLargeSystems) {
+    BatchDevice d = device(0, "GPU-x");
+    d.shared_bytes_per_multiprocessor = 233472;
+    d.shared_bytes_reserved_per_block = 1024;
+    EXPECT_EQ(batch_shared_bytes(300), 300u * 11u * 8u);
+    EXPECT_EQ(batch_shared_bytes(558), 558u * 11u * 8u); // the largest within 48 KiB
+    EXPECT_EQ(batch_shared_bytes(559), 0u);              // global memory only
+    // N = 300: 233472 / (26400 + 1024) = 8 blocks, under the threads' 16.
+    EXPECT_EQ(batch_resident_blocks(d, 300), 8u);
+    EXPECT_EQ(default_in_flight(d, 300), 132u * 8u);
+    EXPECT_EQ(batch_resident_blocks(d, 558), 4u);
+    // Without shared memory the threads bound it again.
+    EXPECT_EQ(batch_resident_blocks(d, 559), 2048u / batch_threads_per_block);
+    // Small systems: neither bound is below the 32 blocks of a multiprocessor.
+    EXPECT_EQ(batch_resident_blocks(d, 30), batch_blocks_per_multiprocessor);
+    EXPECT_EQ(batch_resident_blocks(d, 100), 2048u / batch_threads_per_block);
+    // Never below one block.
+    d.shared_bytes_per_multiprocessor = 1000;
+    EXPECT_EQ(batch_resident_blocks(d, 300), 1u);
+}
+
 TEST(WorkerPlan, OffersAndPlansTravelExactly) {
-    const RankOffer o = offer("node-7", {device(3, "GPU-0123456789abcdef0123456789abcdef")});
+    RankOffer o = offer("node-7", {device(3, "GPU-0123456789abcdef0123456789abcdef")});
+    o.devices[0].shared_bytes_per_multiprocessor = 233472;
+    o.devices[0].shared_bytes_reserved_per_block = 1024;
     const RankOffer back = decode_rank_offer(encode(o));
     EXPECT_EQ(back.host, "node-7");
     ASSERT_EQ(back.devices.size(), 1u);
@@ -138,6 +164,8 @@ TEST(WorkerPlan, OffersAndPlansTravelExactly) {
     EXPECT_EQ(back.devices[0].memory_bytes, o.devices[0].memory_bytes);
     EXPECT_EQ(back.devices[0].multiprocessors, 132u);
     EXPECT_EQ(back.devices[0].threads_per_multiprocessor, 2048u);
+    EXPECT_EQ(back.devices[0].shared_bytes_per_multiprocessor, 233472u);
+    EXPECT_EQ(back.devices[0].shared_bytes_reserved_per_block, 1024u);
     EXPECT_EQ(decode_rank_offer(encode(offer("n"))).why, "no CUDA device");
 
     const std::vector<WorkerPlan> plans =

@@ -44,14 +44,32 @@ constexpr std::uint32_t batch_block_threads(std::uint32_t largest) {
            : warps * 32 >= batch_threads_per_block ? batch_threads_per_block
                                                    : warps * 32;
 }
+/// Doubles per monomer of a system's kinematics in its block's shared memory
+/// (position, velocity, spin, radius, mass; the CUDA kernel's SharedKinematics).
+inline constexpr std::uint32_t batch_shared_doubles_per_monomer = 11;
+/// The most shared memory a block takes without opting in to more.
+inline constexpr std::uint32_t batch_shared_bytes_limit = 48 * 1024;
+/// Shared memory per block of a launch whose largest system has `largest`
+/// monomers: its kinematics where they fit in batch_shared_bytes_limit (N ≤
+/// 558), else 0 (the kernel then reads global memory only).
+constexpr std::uint32_t batch_shared_bytes(std::uint32_t largest) {
+    const std::uint64_t bytes =
+        std::uint64_t{batch_shared_doubles_per_monomer} * sizeof(double) * largest;
+    return bytes <= batch_shared_bytes_limit ? static_cast<std::uint32_t>(bytes) : 0u;
+}
+/// Blocks of the collision kernel one multiprocessor of `device` holds at
+/// once for systems of `monomers`: the least of batch_blocks_per_multiprocessor
+/// and what its threads and its shared memory (batch_shared_bytes() and
+/// CUDA's reservation per block) allow; a bound the device does not state is
+/// not applied, nor the registers (BatchDevice). At least 1.
+std::uint32_t batch_resident_blocks(const BatchDevice& device, std::uint32_t monomers);
 /// Device memory one system of `monomers` takes on the cuda back end (what
 /// its copy of the batch allocates: the per-monomer arrays, the 16-slot
 /// history tables, the per-system records), in bytes.
 std::uint64_t batch_device_bytes(std::uint32_t monomers);
 /// The tasks a GPU worker holds in flight unless told (campaign run --gpu):
-/// one wave of resident blocks (multiprocessors × the blocks of
-/// batch_block_threads(monomers) threads each holds, one block per system,
-/// at most batch_blocks_per_multiprocessor) — more only wait in line on the device —
+/// one wave of resident blocks (multiprocessors × batch_resident_blocks(),
+/// one block per system) — more only wait in line on the device —
 /// and never more systems of `monomers` (the campaign's largest N) than fill
 /// half the device's memory; at least 1, at most 100000.
 std::uint32_t default_in_flight(const BatchDevice& device, std::uint32_t monomers);
