@@ -66,7 +66,11 @@ enum class Mask {
 /// it is: the sums start at +0 and never become −0), so the row gives the bits
 /// of far_field_list_row() over any list that holds every pair within the
 /// cut-off.
-template <Mask M, bool ExactColumn>
+/// Uniform: every radius of the system is the same (r_j = r_i and r_j³ =
+/// r_i³, the same values), so the pair's radius terms are the row's constants
+/// and are neither loaded nor recomputed per pair; the same expressions, the
+/// same bits.
+template <Mask M, bool ExactColumn, bool Uniform>
 void far_field_row(std::size_t count, double xi, double yi, double zi, double ri, double r3i,
                    const double* __restrict xj, const double* __restrict yj,
                    const double* __restrict zj, const double* __restrict rj,
@@ -78,24 +82,26 @@ void far_field_row(std::size_t count, double xi, double yi, double zi, double ri
     double sx[lanes] = {};
     double sy[lanes] = {};
     double sz[lanes] = {};
+    static_assert(M != Mask::uniform || Uniform, "one cut-off distance needs one radius");
     const auto pair = [&](std::size_t k) {
+        const double rjk = Uniform ? ri : rj[k];
+        const double r3jk = Uniform ? r3i : r3j[k];
         if constexpr (M == Mask::none) {
-            return far_pair(xj[k] - xi, yj[k] - yi, zj[k] - zi, ri, rj[k], r3i, r3j[k], hamaker,
-                            h_min);
+            return far_pair(xj[k] - xi, yj[k] - yi, zj[k] - zi, ri, rjk, r3i, r3jk, hamaker, h_min);
         } else {
             const double dx = xj[k] - xi;
             const double dy = yj[k] - yi;
             const double dz = zj[k] - zi;
             const double distance_squared = dx * dx + dy * dy + dz * dz;
-            const double radius_sum = ri + rj[k];
+            const double radius_sum = ri + rjk;
             const double limit = vdw_near_limit_squared(radius_sum, h_min);
-            const double far = vdw_far_force_over_distance(distance_squared, radius_sum, ri - rj[k],
-                                                           r3i * r3j[k], hamaker);
+            const double far = vdw_far_force_over_distance(distance_squared, radius_sum, ri - rjk,
+                                                           r3i * r3jk, hamaker);
             // With one radius vdw_cutoff_distance_squared() has the same
             // arguments, and so the same value, for every pair.
             const double cutoff_squared = M == Mask::uniform
                                               ? uniform_cutoff_squared
-                                              : vdw_cutoff_distance_squared(ri, rj[k], cutoff);
+                                              : vdw_cutoff_distance_squared(ri, rjk, cutoff);
             bool culled = distance_squared > cutoff_squared;
             if constexpr (ExactColumn) {
                 culled = culled && first + k != exact;
@@ -554,12 +560,14 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
             work.rows_inside += culled && list_.inside[i] != 0 ? 1 : 0;
             Vec3 row_sum;
             const bool exact_column = c.exact_index != no_exact_index && c.exact_index > i;
-            const auto row_function = plain ? far_field_row<Mask::none, false>
-                                      : uniform_cutoff_squared_ > 0.0
-                                          ? (exact_column ? far_field_row<Mask::uniform, true>
-                                                          : far_field_row<Mask::uniform, false>)
-                                          : (exact_column ? far_field_row<Mask::general, true>
-                                                          : far_field_row<Mask::general, false>);
+            const auto row_function =
+                plain ? (uniform_radius_ ? far_field_row<Mask::none, false, true>
+                                         : far_field_row<Mask::none, false, false>)
+                : uniform_cutoff_squared_ > 0.0
+                    ? (exact_column ? far_field_row<Mask::uniform, true, true>
+                                    : far_field_row<Mask::uniform, false, true>)
+                    : (exact_column ? far_field_row<Mask::general, true, false>
+                                    : far_field_row<Mask::general, false, false>);
             row_function(
                 row, state.x[i], state.y[i], state.z[i], state.radius_cm[i], radius_cubed_[i],
                 state.x.data() + first, state.y.data() + first, state.z.data() + first,
@@ -775,6 +783,7 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
         radius_cubed_[i] = ri * ri * ri;
         uniform = uniform && ri == state.radius_cm[0];
     }
+    uniform_radius_ = uniform;
     // One radius: the held van der Waals force F(h_min) of every pair (0: not uniform).
     uniform_held_dyn_ =
         uniform && c.hamaker_erg != 0.0

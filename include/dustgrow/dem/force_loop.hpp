@@ -279,6 +279,7 @@ private:
     AlignedVector kept_radius_, kept_mass_;
     double kept_hamaker_ = 0.0;
     double kept_h_min_ = 0.0;
+    bool uniform_radius_ = false;   ///< every radius is the same
     double uniform_held_dyn_ = 0.0; ///< F(h_min) when every radius is the same, else 0
     /// The cut-off distance² of every pair when every radius is the same, else 0.
     double uniform_cutoff_squared_ = 0.0;
