@@ -419,35 +419,23 @@ void ForceLoop::update_neighbour_list(const ParticleState& state, const PairCoef
     list.y0.assign(state.y.begin(), state.y.end());
     list.z0.assign(state.z.begin(), state.z.end());
     list.start.assign(n + 1, 0);
-    list.inside.assign(n, 0);
     list.j.clear();
-    // A pair's distance changes by at most skin (each particle by at most
-    // skin/2) before the next build; the margin covers the rounding of d² and
-    // of the cut-off distance, so a pair counted inside is never culled.
-    constexpr double inside_margin = 1.0 - 1e-9;
     for (std::size_t i = 0; i < n; ++i) {
         list.start[i] = list.j.size();
         const double ri = state.radius_cm[i];
-        bool inside = true;
         for (std::size_t j = i + 1; j < n; ++j) {
             const double rj = state.radius_cm[j];
             const double dx = state.x[j] - state.x[i];
             const double dy = state.y[j] - state.y[i];
             const double dz = state.z[j] - state.z[i];
-            const double distance_squared = dx * dx + dy * dy + dz * dz;
             // Near pairs (gap < h_min) are always listed, whatever the cut-off.
             const double gap = std::max(c.vdw_cutoff_radii * std::max(ri, rj), c.h_min_cm);
             const double reach = ri + rj + gap + list.skin_cm;
-            const bool exact = i == c.exact_index || j == c.exact_index;
-            if (exact || distance_squared < reach * reach) {
+            if (i == c.exact_index || j == c.exact_index ||
+                dx * dx + dy * dy + dz * dz < reach * reach) {
                 list.j.push_back(static_cast<std::uint32_t>(j));
             }
-            // The cut-off distance of vdw_cutoff_distance_squared().
-            const double cut =
-                (ri + rj + c.vdw_cutoff_radii * std::max(ri, rj)) * inside_margin - list.skin_cm;
-            inside = inside && (exact || (cut > 0.0 && distance_squared < cut * cut));
         }
-        list.inside[i] = inside ? 1 : 0;
     }
     list.start[n] = list.j.size();
     ++list.builds;
@@ -552,13 +540,11 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
             continue;
         }
         if (with_vdw) {
-            // The exact particle's row, and a row wholly inside the cut-off,
-            // cull nothing: the plain row. Another row tests the exact column
-            // only where it lies in the row.
-            const bool plain = !culled || i == c.exact_index || list_.inside[i] != 0;
             work.rows_whole += culled ? 1 : 0;
-            work.rows_inside += culled && list_.inside[i] != 0 ? 1 : 0;
             Vec3 row_sum;
+            // The exact particle's row culls nothing: the plain row. Another
+            // row tests the exact column only where it lies in the row.
+            const bool plain = !culled || i == c.exact_index;
             const bool exact_column = c.exact_index != no_exact_index && c.exact_index > i;
             const auto row_function =
                 plain ? (uniform_radius_ ? far_field_row<Mask::none, false, true>

@@ -284,26 +284,23 @@ TEST(VdwCutoff, EveryRowPathGivesTheSameBits) {
     }
 }
 
-// A row wholly inside the cut-off until the list's next build is the plain
-// row: with a cut-off beyond the whole cluster every row is one, and the
-// forces are those of no cut-off at all, bit for bit; with a cut-off inside
-// the cluster some rows are and some are not, and stepping gives the list
-// walk's bits whichever rows they are.
-TEST(VdwCutoff, RowsWhollyInsideTheCutoffAreThePlainRows) {
+// A cut-off beyond the whole cluster culls nothing: the forces are those of
+// no cut-off at all, bit for bit, on either row path.
+TEST(VdwCutoff, ACutoffBeyondTheClusterIsNoCutoff) {
     for (const bool lognormal : {false, true}) {
         SCOPED_TRACE(lognormal ? "lognormal" : "constant");
         const ParticleState s = testing::random_cluster(48, 11, lognormal, 1.0e-3, 30.0);
-        const auto [r_min, r_max] = s.radius_range();
-        const double beyond = 2.0 * largest_extent(s) / r_min;
-        {
+        const double beyond = 2.0 * largest_extent(s) / s.radius_range().first;
+        using Path = ForceLoopOptions::CutoffPath;
+        for (const Path path : {Path::all_pairs, Path::list}) {
             ParticleState with_cutoff = s;
-            ForceLoop loop(small_chunks(1));
+            ForceLoopOptions o = small_chunks(1);
+            o.cutoff_path = path;
+            ForceLoop loop(o);
             ContactList previous, next;
             loop.compute(with_cutoff, coefficients_for(s, beyond), previous, next,
                          HistoryStart::newly_touching);
-            EXPECT_EQ(loop.cutoff_rows().inside, loop.cutoff_rows().whole);
-            EXPECT_EQ(loop.cutoff_rows().walked, 0u);
-            EXPECT_EQ(loop.cutoff_rows().whole, s.size());
+            EXPECT_EQ(loop.cutoff_rows().walked, path == Path::list ? s.size() : 0u);
             ParticleState without = s;
             ForceLoop plain(small_chunks(1));
             ContactList plain_next;
@@ -312,32 +309,6 @@ TEST(VdwCutoff, RowsWhollyInsideTheCutoffAreThePlainRows) {
             EXPECT_TRUE(same_forces(with_cutoff, without));
             EXPECT_TRUE(same_contacts(next, plain_next));
         }
-        // A cut-off of 3/4 of the cluster's extent: rows of both kinds.
-        const double part = 0.75 * largest_extent(s) / r_max;
-        const PairCoefficients c = coefficients_for(s, part);
-        using Path = ForceLoopOptions::CutoffPath;
-        ForceLoopOptions rows = small_chunks(1);
-        rows.cutoff_path = Path::all_pairs;
-        ForceLoopOptions walk = small_chunks(1);
-        walk.cutoff_path = Path::list;
-        System by_rows(s, c, 2e-11, rows);
-        System by_list(s, c, 2e-11, walk);
-        by_rows.prepare();
-        by_list.prepare();
-        for (int step = 0; step < 600; ++step) {
-            by_rows.step();
-            by_list.step();
-        }
-        EXPECT_TRUE(same_forces(by_rows.particles(), by_list.particles()));
-        EXPECT_TRUE(testing::same_bits(by_rows.particles().x, by_list.particles().x));
-        EXPECT_TRUE(same_contacts(by_rows.contacts(), by_list.contacts()));
-        ParticleState last = by_rows.particles();
-        ForceLoop loop(rows);
-        ContactList next;
-        loop.compute(last, c, by_rows.contacts(), next, HistoryStart::newly_touching);
-        const ForceLoop::CutoffRows counted = loop.cutoff_rows();
-        EXPECT_GT(counted.inside, s.size() / 8);  // more than the few shortest rows
-        EXPECT_LT(counted.inside, counted.whole); // and not every row
     }
 }
 

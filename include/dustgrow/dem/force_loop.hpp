@@ -108,16 +108,12 @@ public:
     struct CutoffRows {
         std::uint64_t walked = 0; ///< by the Verlet-list walk
         std::uint64_t whole = 0;  ///< as the all-pairs row with the cut-off as a mask
-        /// Of `whole`, the rows wholly inside the cut-off until the list's next
-        /// build, evaluated as the plain row (the paper step's) without the mask.
-        std::uint64_t inside = 0;
     };
     CutoffRows cutoff_rows() const noexcept {
         CutoffRows rows;
         for (const ChunkWork& work : chunks_) {
             rows.walked += work.rows_walked;
             rows.whole += work.rows_whole;
-            rows.inside += work.rows_inside;
         }
         return rows;
     }
@@ -187,8 +183,7 @@ private:
         std::size_t held_count = 0;
         AlignedVector held_x, held_y, held_z;
         std::uint64_t rows_walked = 0;   ///< cut-off rows by the list walk so far
-        std::uint64_t rows_whole = 0;    ///< cut-off rows as all-pairs rows so far
-        std::uint64_t rows_inside = 0;   ///< of those, rows wholly inside the cut-off
+        std::uint64_t rows_whole = 0;    ///< cut-off rows as masked all-pairs rows so far
         AlignedVector touching_previous; ///< previous distance of each touching pair
         NearColumns touching_out;
         /// The touching pairs kept from the last evaluation with their
@@ -228,12 +223,6 @@ private:
         AlignedVector x0, y0, z0;       ///< positions at the build
         std::vector<std::size_t> start; ///< row i is j[start[i] .. start[i+1])
         std::vector<std::uint32_t> j;
-        /// Row i lies wholly inside the cut-off until the next build: every
-        /// pair (i, j > i) but the exact particle's was within cut-off − skin
-        /// (with a relative margin for rounding) at the build, so while no
-        /// particle moves more than skin/2 none of them is culled, and the row
-        /// is the plain row (the same bits as the masked one, without its mask).
-        std::vector<std::uint8_t> inside;
         std::uint64_t builds = 0;
     };
 
