@@ -309,6 +309,13 @@ bool before(const Contact& c, std::uint32_t a, std::uint32_t b) {
 
 ForceLoop::ForceLoop(ForceLoopOptions options)
     : options_(options) {
+    if (options_.list_walk_fill < 0.0) {
+#if defined(__AVX512F__)
+        options_.list_walk_fill = 0.18; // rows eight pairs wide
+#else
+        options_.list_walk_fill = 0.3;
+#endif
+    }
     set_threads(options.threads);
     if (options_.pairs_per_chunk == 0) {
         throw InputError("pairs_per_chunk", "0", "[1, inf)");

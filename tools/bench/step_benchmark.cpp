@@ -127,7 +127,14 @@ int main(int argc, char** argv) {
         if (std::strcmp(argv[k], "--states") == 0 && k + 1 < argc) {
             dir = argv[++k];
         } else if (std::strcmp(argv[k], "--list-walk-fill") == 0 && k + 1 < argc) {
-            list_walk_fill_override = std::atof(argv[++k]);
+            char* end = nullptr;
+            list_walk_fill_override = std::strtod(argv[++k], &end);
+            if (end == argv[k] || *end != '\0' || !(list_walk_fill_override >= 0.0)) {
+                std::fprintf(stderr,
+                             "dustgrow_bench_step: --list-walk-fill %s: not a number in [0, inf)\n",
+                             argv[k]);
+                return 2;
+            }
         } else {
             args.push_back(argv[k]);
         }

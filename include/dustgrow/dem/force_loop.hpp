@@ -70,11 +70,10 @@ struct ForceLoopOptions {
     /// AVX2, about 1/0.18 times with AVX-512, whose rows are eight pairs wide
     /// (the walk is scalar either way). A function of the row, its list and
     /// the build only, never of timings, and the bits do not depend on it.
-#if defined(__AVX512F__)
-    double list_walk_fill = 0.18;
-#else
-    double list_walk_fill = 0.3;
-#endif
+    /// Negative: the build's value (ForceLoop's constructor decides, in the
+    /// force loop's own translation unit, so that every unit that includes
+    /// this header sees one definition whatever its instruction set).
+    double list_walk_fill = -1.0;
     std::size_t min_row_for_list = 16;
 };
 
