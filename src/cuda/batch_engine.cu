@@ -229,13 +229,12 @@ private:
 };
 
 /// A system's kinematics in its block's shared memory: 11 arrays of n
-/// doubles (position, velocity, spin, radius, mass), monomer j at j − begin.
+/// doubles (position, velocity, spin, radius, mass), monomer j at j − begin
+/// (batch_shared_doubles_per_monomer; the launch sizes it with batch_shared_bytes()).
 struct SharedKinematics {
     double* cache;
     std::uint32_t begin;
     std::uint32_t n;
-    static constexpr std::uint32_t doubles_per_monomer = 11;
-    static_assert(doubles_per_monomer == batch_shared_doubles_per_monomer);
     /// Radius and mass (constant over the launch).
     __device__ void load_constants(const BatchView& v, std::uint32_t i) const {
         const std::uint32_t k = i - begin;
@@ -422,8 +421,7 @@ public:
         if (v.systems == 0 || !on_device()) {
             return;
         }
-        // The system in shared memory where the largest fits in the 48 KiB a
-        // block has without opting in (N ≤ 558).
+        // The system in shared memory where the largest fits (0: it does not).
         const std::uint32_t bytes = batch_shared_bytes(largest);
         const unsigned threads = std::min(threads_per_block_, batch_block_threads(largest));
         if (!global_only_ && bytes != 0) {
