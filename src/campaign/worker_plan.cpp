@@ -25,6 +25,7 @@ std::string encode(const RankOffer& offer) {
         out.u32(d.threads_per_multiprocessor);
         out.u32(d.shared_bytes_per_multiprocessor);
         out.u32(d.shared_bytes_reserved_per_block);
+        out.u32(d.registers_per_multiprocessor);
     }
     return out.take();
 }
@@ -45,6 +46,7 @@ RankOffer decode_rank_offer(const std::string& bytes) {
         d.threads_per_multiprocessor = in.u32();
         d.shared_bytes_per_multiprocessor = in.u32();
         d.shared_bytes_reserved_per_block = in.u32();
+        d.registers_per_multiprocessor = in.u32();
         offer.devices.push_back(std::move(d));
     }
     return offer;

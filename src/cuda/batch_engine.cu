@@ -32,7 +32,8 @@ namespace dustgrow {
 namespace {
 
 /// `steps` velocity-Verlet steps of system blockIdx.x (BatchEngine::step_system()).
-__global__ void batch_steps_kernel(BatchView v, unsigned long long steps) {
+__global__ void __launch_bounds__(batch_threads_per_block, batch_kernel_min_blocks)
+    batch_steps_kernel(BatchView v, unsigned long long steps) {
     const std::uint32_t s = blockIdx.x;
     if (s >= v.systems) {
         return;
@@ -67,6 +68,10 @@ std::string cuda_batch_steps(const BatchView& device_view, unsigned long long st
                              unsigned threads_per_block) {
     if (device_view.systems == 0 || steps == 0) {
         return {};
+    }
+    if (threads_per_block == 0 || threads_per_block > batch_threads_per_block) {
+        return "threads per block " + std::to_string(threads_per_block) + " outside [1, " +
+               std::to_string(batch_threads_per_block) + "] (the kernel's launch bound)";
     }
     batch_steps_kernel<<<device_view.systems, threads_per_block>>>(device_view, steps);
     cudaError_t status = cudaGetLastError();
@@ -113,6 +118,7 @@ std::vector<BatchDevice> cuda_devices(std::string& why) {
         b.shared_bytes_per_multiprocessor =
             static_cast<std::uint32_t>(p.sharedMemPerMultiprocessor);
         b.shared_bytes_reserved_per_block = static_cast<std::uint32_t>(p.reservedSharedMemPerBlock);
+        b.registers_per_multiprocessor = static_cast<std::uint32_t>(p.regsPerMultiprocessor);
         devices.push_back(b);
     }
     return devices;
@@ -278,7 +284,8 @@ struct SharedKinematics {
 /// after each drift), the values of the view, so the same bits; the launch
 /// gives 11 × 8 × (the largest system's monomers) bytes of it.
 template <bool Shared>
-__global__ void batch_collision_kernel(BatchView v, BatchCollisionView c) {
+__global__ void __launch_bounds__(batch_threads_per_block, batch_kernel_min_blocks)
+    batch_collision_kernel(BatchView v, BatchCollisionView c) {
     extern __shared__ double cache[];
     const std::uint32_t s = blockIdx.x;
     if (s >= v.systems) {
@@ -454,6 +461,22 @@ private:
 };
 
 } // namespace
+
+std::uint32_t cuda_resident_blocks(std::uint32_t monomers, std::string& why) {
+    const std::uint32_t bytes = batch_shared_bytes(monomers);
+    const int threads = static_cast<int>(batch_block_threads(monomers));
+    int blocks = 0;
+    const cudaError_t status = bytes != 0
+                                   ? cudaOccupancyMaxActiveBlocksPerMultiprocessor(
+                                         &blocks, batch_collision_kernel<true>, threads, bytes)
+                                   : cudaOccupancyMaxActiveBlocksPerMultiprocessor(
+                                         &blocks, batch_collision_kernel<false>, threads, 0);
+    if (status != cudaSuccess) {
+        why = std::string("CUDA's occupancy calculator: ") + cudaGetErrorString(status);
+        return 0;
+    }
+    return static_cast<std::uint32_t>(blocks);
+}
 
 std::unique_ptr<BatchResidence> cuda_residence(unsigned threads_per_block) {
     return std::make_unique<ResidentBatch<CudaMemory>>(CudaMemory(threads_per_block));

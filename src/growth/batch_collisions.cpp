@@ -87,6 +87,13 @@ std::uint32_t batch_resident_blocks(const BatchDevice& device, std::uint32_t mon
     if (device.threads_per_multiprocessor != 0) {
         blocks = std::min(blocks, device.threads_per_multiprocessor / threads);
     }
+    if (device.registers_per_multiprocessor != 0) {
+        // Registers go to whole warps: the warps they allow, in whole blocks.
+        constexpr std::uint32_t warp = 32;
+        const std::uint32_t warps =
+            device.registers_per_multiprocessor / (batch_kernel_registers * warp);
+        blocks = std::min(blocks, warps / (threads / warp));
+    }
     if (const std::uint32_t shared = batch_shared_bytes(monomers);
         shared != 0 && device.shared_bytes_per_multiprocessor != 0) {
         blocks = std::min(blocks, device.shared_bytes_per_multiprocessor /

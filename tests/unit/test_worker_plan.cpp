@@ -151,10 +151,37 @@ TEST(WorkerPlan, SharedMemoryBoundsTheWaveOfLargeSystems) {
     EXPECT_EQ(batch_resident_blocks(d, 300), 1u);
 }
 
+// With the register file stated (an H100's 65536 per multiprocessor), the
+// kernels' launch bound (168 registers a thread, whole warps: 12 warps) bounds
+// the wave at every N: blocks of 1, 2, 3, 4 warps.
+TEST(WorkerPlan, RegistersBoundTheWaveByTheKernelsLaunchBound) {
+    BatchDevice d = device(0, "GPU-x");
+    d.registers_per_multiprocessor = 65536;
+    EXPECT_EQ(batch_kernel_registers, 168u);
+    EXPECT_EQ(batch_resident_blocks(d, 30), 12u);
+    EXPECT_EQ(batch_resident_blocks(d, 64), 6u);
+    EXPECT_EQ(batch_resident_blocks(d, 96), 4u);
+    EXPECT_EQ(batch_resident_blocks(d, 100), 3u);
+    EXPECT_EQ(batch_resident_blocks(d, 300), 3u);
+    // The bound the launch bound was chosen for: that many blocks of the
+    // largest size.
+    EXPECT_EQ(batch_resident_blocks(d, 1000), batch_kernel_min_blocks);
+    EXPECT_EQ(default_in_flight(d, 300), 132u * 3u);
+    EXPECT_EQ(default_in_flight(d, 30), 132u * 12u);
+    // With the shared memory too, the lesser bound holds (registers: 3 < 8).
+    d.shared_bytes_per_multiprocessor = 233472;
+    d.shared_bytes_reserved_per_block = 1024;
+    EXPECT_EQ(batch_resident_blocks(d, 300), 3u);
+    // A register file too small for one block of the kernel: still one.
+    d.registers_per_multiprocessor = 4096;
+    EXPECT_EQ(batch_resident_blocks(d, 300), 1u);
+}
+
 TEST(WorkerPlan, OffersAndPlansTravelExactly) {
     RankOffer o = offer("node-7", {device(3, "GPU-0123456789abcdef0123456789abcdef")});
     o.devices[0].shared_bytes_per_multiprocessor = 233472;
     o.devices[0].shared_bytes_reserved_per_block = 1024;
+    o.devices[0].registers_per_multiprocessor = 65536;
     const RankOffer back = decode_rank_offer(encode(o));
     EXPECT_EQ(back.host, "node-7");
     ASSERT_EQ(back.devices.size(), 1u);
@@ -166,6 +193,7 @@ TEST(WorkerPlan, OffersAndPlansTravelExactly) {
     EXPECT_EQ(back.devices[0].threads_per_multiprocessor, 2048u);
     EXPECT_EQ(back.devices[0].shared_bytes_per_multiprocessor, 233472u);
     EXPECT_EQ(back.devices[0].shared_bytes_reserved_per_block, 1024u);
+    EXPECT_EQ(back.devices[0].registers_per_multiprocessor, 65536u);
     EXPECT_EQ(decode_rank_offer(encode(offer("n"))).why, "no CUDA device");
 
     const std::vector<WorkerPlan> plans =

@@ -250,6 +250,25 @@ int main(int argc, char** argv) {
                 << d.threads_per_multiprocessor << " threads; default in flight "
                 << default_in_flight(d, 30) << " at N = 30, " << default_in_flight(d, 300)
                 << " at N = 300\n";
+            if (d.index != 0) {
+                continue; // the occupancy calculator answers for this thread's device
+            }
+            // The plan's blocks per multiprocessor (registers by the launch
+            // bound) beside CUDA's occupancy calculator (the kernel's real
+            // registers): the plan should never be above it.
+            std::ostringstream line;
+            line << "resident blocks per multiprocessor, planned / CUDA's occupancy calculator:";
+            for (const std::uint32_t n : {30u, 100u, 300u}) {
+                std::string occupancy_why;
+                const std::uint32_t cuda = cuda_resident_blocks(n, occupancy_why);
+                const std::uint32_t planned = batch_resident_blocks(d, n);
+                line << " N = " << n << " " << planned << " / "
+                     << (cuda != 0 ? std::to_string(cuda) : occupancy_why)
+                     << (cuda != 0 && planned > cuda ? " (plan above: more than a wave)" : "")
+                     << (n != 300 ? ";" : "");
+            }
+            log << line.str() << "\n";
+            std::printf("%s\n", line.str().c_str());
         }
     }
     log << "parity: the host back end against " << against << "\n";

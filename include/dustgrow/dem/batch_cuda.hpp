@@ -25,9 +25,17 @@ bool cuda_use_device(int index, std::string& why);
 
 /// Advances every system of `engine` by `steps` steps on the GPU: the batch is
 /// copied to the device, stepped there (one block of `threads_per_block`
-/// threads per system, all steps in one launch) and copied back into
-/// `engine`. Returns empty, or CUDA's error text: then the engine's state may
-/// be partly copied back and must not be used.
+/// threads per system, at most batch_threads_per_block, all steps in one
+/// launch) and copied back into `engine`. Returns empty, or CUDA's error
+/// text: then the engine's state may be partly copied back and must not be
+/// used.
 std::string cuda_step(BatchEngine& engine, std::uint64_t steps, unsigned threads_per_block = 128);
+
+/// CUDA's occupancy calculator for the collision kernel as a launch of
+/// systems of `monomers` takes it (batch_block_threads() threads,
+/// batch_shared_bytes() of shared memory) on this thread's device: the blocks
+/// one multiprocessor holds at once, with the kernel's real register count
+/// (opens a CUDA context). 0, with CUDA's text in `why`, when it cannot say.
+std::uint32_t cuda_resident_blocks(std::uint32_t monomers, std::string& why);
 
 } // namespace dustgrow

@@ -19,11 +19,12 @@ struct BatchDevice {
     std::uint32_t threads_per_multiprocessor = 0;
     /// What else bounds the blocks a multiprocessor holds at once (0:
     /// unknown, no bound): its shared memory and what CUDA reserves of it per
-    /// block. (The kernel's registers bound them too, but only a CUDA context
-    /// on the device can say how many it takes, and the ranks that list their
-    /// GPUs must not open one: not accounted.)
+    /// block, and its registers (the kernels' own count needs a CUDA context
+    /// on the device, which the ranks that list their GPUs must not open, so
+    /// the plan takes their launch bound's: batch_kernel_registers).
     std::uint32_t shared_bytes_per_multiprocessor = 0;
     std::uint32_t shared_bytes_reserved_per_block = 0;
+    std::uint32_t registers_per_multiprocessor = 0;
 };
 
 } // namespace dustgrow

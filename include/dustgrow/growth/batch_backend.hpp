@@ -34,6 +34,19 @@ inline constexpr std::uint32_t batch_threads_per_block = 128;
 /// The most blocks one multiprocessor holds at once (32 on every GPU CUDA 13
 /// supports).
 inline constexpr std::uint32_t batch_blocks_per_multiprocessor = 32;
+/// The kernels' launch bound (`__launch_bounds__(batch_threads_per_block,
+/// batch_kernel_min_blocks)` in cuda/batch_engine.cu): ptxas keeps a thread's
+/// registers within what lets this many blocks of batch_threads_per_block
+/// threads share a multiprocessor's 65536 registers (sm_90; spilling rather
+/// than exceeding it). At 3 the bound does not bind today (the collision
+/// kernels take 142 and 144 registers, no spills; at 4 ptxas spills).
+inline constexpr std::uint32_t batch_kernel_min_blocks = 3;
+/// The most registers a thread of those kernels takes, by that bound:
+/// 65536 / (128 × 3) = 170, allocated by eights. Known without a CUDA
+/// context, so the ranks that only list their GPUs can plan with it.
+inline constexpr std::uint32_t batch_kernel_registers =
+    65536 / (batch_threads_per_block * batch_kernel_min_blocks) / 8 * 8;
+static_assert(batch_kernel_registers == 168);
 /// Threads per block for a launch whose largest system has `largest`
 /// monomers: that rounded up to a warp (32), at most batch_threads_per_block,
 /// so that a small system does not leave most of its block idle (a monomer
@@ -59,9 +72,12 @@ constexpr std::uint32_t batch_shared_bytes(std::uint32_t largest) {
 }
 /// Blocks of the collision kernel one multiprocessor of `device` holds at
 /// once for systems of `monomers`: the least of batch_blocks_per_multiprocessor
-/// and what its threads and its shared memory (batch_shared_bytes() and
-/// CUDA's reservation per block) allow; a bound the device does not state is
-/// not applied, nor the registers (BatchDevice). At least 1.
+/// and what its threads, its registers (batch_kernel_registers per thread,
+/// whole warps) and its shared memory (batch_shared_bytes() and CUDA's
+/// reservation per block) allow; a bound the device does not state is not
+/// applied. At least 1. (Where the kernels take fewer registers than their
+/// bound this can be below what CUDA's occupancy calculator says, never
+/// above it: tools/gpu-check prints both.)
 std::uint32_t batch_resident_blocks(const BatchDevice& device, std::uint32_t monomers);
 /// Device memory one system of `monomers` takes on the cuda back end (what
 /// its copy of the batch allocates: the per-monomer arrays, the 16-slot
