@@ -106,6 +106,26 @@ if first.returncode == 0:
           "the second run regrew sources")
     check(not [f for d, _, fs in os.walk(work) for f in fs if f.endswith(".partial.h5")],
           "partial runs left")
+    # Two sittings at once on the same --work, each with its own knob (the
+    # references are there): observations.json ends with every run of both.
+    sittings = []
+    for knob in ("dt-factor=0.02", "dt-factor=0.005"):
+        sittings.append(subprocess.Popen(
+            [TOOL, "--build", build, "--work", work, "--groups", "4-7:3:constant", "--pairs",
+             "16", "--knobs", knob, "--reference", "dt-factor=0.01", "--settle-time-s", "5e-5",
+             "--jobs", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+    for sitting in sittings:
+        try:
+            _, err = sitting.communicate(timeout=900)
+            check(sitting.returncode == 0, f"a sitting beside another: {err[-2000:]}")
+        except subprocess.TimeoutExpired:
+            sitting.kill()
+            check(False, "a sitting beside another did not end in 900 s")
+    observations = json.load(open(os.path.join(work, "observations.json")))
+    for knob in ("dt-factor_0.02", "dt-factor_0.005"):
+        have = sum(1 for k in observations if k.endswith("/" + knob))
+        check(have == 16, f"{have} observations of {knob} after two sittings at once, want 16")
+    check(len(observations) == 16 * 5, f"{len(observations)} observations, want 80")
 # Bad input names the value.
 bad = subprocess.run([TOOL, "--build", build, "--work", work, "--groups", "7-4:3:constant"],
                      capture_output=True, text=True, timeout=60)
