@@ -62,6 +62,9 @@ public:
     /// System s's pairs in contact at its last force evaluation, sorted (a, b)
     /// with a < b, as the CPU loop lists them (loading and |F_el| not kept).
     ContactList contacts(std::uint32_t s) const;
+    /// Steps system s took through step() and step_system() (not those of
+    /// the collision kernels of growth/batch_collisions.hpp, which count
+    /// their own in each system's BatchCollisionState).
     std::uint64_t steps_taken(std::uint32_t s) const { return steps_[s]; }
     /// System s's monomers are [first_monomer(s), first_monomer(s + 1)) of the view.
     std::uint32_t first_monomer(std::uint32_t s) const { return offset_[s]; }
