@@ -85,6 +85,15 @@ add_test(NAME PairedCollisions.PairsFlagsABiasedKnobAndResumes
 set_tests_properties(PairedCollisions.PairsFlagsABiasedKnobAndResumes PROPERTIES
     LABELS integration TIMEOUT 1200)
 
+# tools/accuracy-report --sections collisions on made-up statistics: the
+# per-collision section, its verdicts and the model-revision note (label
+# integration; seconds, runs nothing).
+add_test(NAME AccuracyReport.CollisionsSectionFollowsTheStatistics
+    COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/tools/test_accuracy_sections.py"
+        "${PROJECT_BINARY_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/accuracy-sections")
+set_tests_properties(AccuracyReport.CollisionsSectionFollowsTheStatistics PROPERTIES
+    LABELS integration TIMEOUT 300)
+
 # tools/bench-profiles --work: a benchmark growth continued over sittings is
 # the growth grown in one go; a different binary is refused (label integration).
 add_test(NAME BenchProfiles.WorkFolderResumesBitIdentically
