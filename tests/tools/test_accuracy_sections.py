@@ -42,7 +42,8 @@ stats = {
     "n20-30_T3_constant": {"slow-exact": knob(22, 1200.0, False, 0.5),
                            "quick-exact": knob(22, 950.0, False, 0.1),
                            "biased": knob(22, 0.2, True, 0.01),
-                           "unmeasured": {"n": 1, "failed": 0}},
+                           "unmeasured": {"n": 1, "failed": 0},
+                           "failing": dict(knob(5, 5000.0, False, 0.05), failed=17)},
     "n20-30_T1000_constant": {"slow-exact": knob(20, 1000.0, False, 0.7),
                               "quick-exact": knob(20, 2000.0, False, 0.3),
                               "biased": knob(20, 5.0, False, 0.02),
@@ -87,6 +88,11 @@ if first.returncode == 0:
     check(len(verdict) == 1 and verdict[0].startswith("- **Nothing is certified")
           and "1e+03 (`slow-exact`)" in verdict[0], f"the N = 300 verdict: {verdict}")
     check("From [stats.json](stats.json)" in text, "the statistics' link, relative to --out")
+    failing = [x for x in lines if x.startswith("- **Failing where the reference does not**")]
+    check(len(failing) == 1 and "`failing` (17 of 22 collisions)" in failing[0],
+          f"the failing knob: {failing}")
+    check(all("`failing`" not in x for x in lines if "campaign (N·R ≥" in x
+              or x.startswith("- Not rejected")), "a failing knob in a verdict")
     clean = [x for x in lines if x.startswith("- Not rejected in any group")]
     check(len(clean) == 1 and clean[0].index("quick-exact") < clean[0].index("slow-exact")
           and "biased" not in clean[0], f"not rejected: {clean}")
