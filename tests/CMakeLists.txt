@@ -32,6 +32,8 @@ target_link_libraries(unit_growth PRIVATE HDF5::HDF5) # to write foreign and cor
 dustgrow_add_test(unit_metrics unit unit/test_metrics.cpp)
 dustgrow_add_test(unit_settling unit unit/test_settling.cpp unit/test_failure_watch.cpp
     unit/test_batch_collisions.cpp)
+# tests/data/friction-share/ (a stored aggregate)
+target_compile_definitions(unit_settling PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 dustgrow_add_test(unit_fast_paths unit unit/test_fast_paths.cpp unit/test_rigid_approach.cpp)
 dustgrow_add_test(unit_cli unit unit/test_cli.cpp unit/test_grow_cli.cpp unit/test_measure_cli.cpp
     unit/test_export_cli.cpp)

@@ -88,9 +88,11 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
     cmd.add_option_function<std::string>(
            "--friction", [&p](const std::string& text) { p.friction = parse_friction(text); },
            "discrete form of sliding and rolling friction: clamped (the default: the friction "
-           "never more than stops a slip within one step) or literal (a fixed magnitude that "
-           "overshoots slow slips and chatters; to measure what the clamp changes)")
-        ->check(CLI::IsMember({"clamped", "literal"}));
+           "never more than stops a slip within one step), literal (a fixed magnitude that "
+           "overshoots slow slips and chatters; to measure what the clamp changes) or "
+           "coordinated (the clamp divided by the larger contact count of the pair's monomers, "
+           "so that a monomer's contacts together never reverse its slip; cpu engine only)")
+        ->check(CLI::IsMember({"clamped", "literal", "coordinated"}));
 }
 
 CLI::Option* add_seed_option(CLI::App& cmd, const std::string& flag, std::uint64_t& seed,

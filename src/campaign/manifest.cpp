@@ -506,7 +506,7 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
             parse_hysteresis(switches[in.choice(*node, "physics.hysteresis", switches)]);
     }
     if (const toml::node* node = table->get("friction")) {
-        constexpr std::string_view forms[] = {"clamped", "literal"};
+        constexpr std::string_view forms[] = {"clamped", "literal", "coordinated"};
         m.physics.friction = parse_friction(forms[in.choice(*node, "physics.friction", forms)]);
     }
     if (const toml::node* node = table->get("engine")) {

@@ -200,13 +200,15 @@ void contact_row(std::size_t count, double xi, double yi, double zi, double ri,
 /// near_pair_forces() over a batch of near pairs (a[k], b[k]) of the state,
 /// with their previous distances and constants; results as structure of
 /// arrays. Indexed loads and elementwise work only, so it vectorises (with
-/// gathers), and every lane rounds as the scalar kernel does.
-template <class Terms>
+/// gathers), and every lane rounds as the scalar kernel does. Shared:
+/// Friction::coordinated, `contacts` each monomer's contact count at the
+/// previous evaluation (friction_share()).
+template <class Terms, bool Shared>
 [[gnu::flatten, gnu::noinline]] void
 evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint32_t* ib,
                     const double* previous, const ForceLoop::ConstantColumns& constants,
                     const ParticleState& state, ForceLoop::NearColumns& out,
-                    const PairCoefficients& c) {
+                    const PairCoefficients& c, const double* contacts) {
     using Constant = ForceLoop::ConstantColumn;
     const double* x = state.x.data();
     const double* y = state.y.data();
@@ -248,8 +250,9 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
         const MonomerMotion a{{vx[i], vy[i], vz[i]}, {wx[i], wy[i], wz[i]}};
         const MonomerMotion b{{vx[j], vy[j], vz[j]}, {wx[j], wy[j], wz[j]}};
         const Vec3 separation{x[j] - x[i], y[j] - y[i], z[j] - z[i]};
-        const PairForces f = near_pair_forces<Terms>(pair, a, b, separation,
-                                                     norm_squared(separation), previous[k], c);
+        const double share = Shared ? friction_share(contacts[i], contacts[j]) : 1.0;
+        const PairForces f = near_pair_forces<Terms>(
+            pair, a, b, separation, norm_squared(separation), previous[k], c, share);
         ofx[k] = f.force_on_a_dyn.x;
         ofy[k] = f.force_on_a_dyn.y;
         ofz[k] = f.force_on_a_dyn.z;
@@ -266,16 +269,24 @@ evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint3
 }
 
 /// evaluate_near_pairs specialised to the terms this run has (a zero
-/// coefficient's term is compiled out, so the loop has no branches).
+/// coefficient's term is compiled out, so the loop has no branches);
+/// `contacts` non-null: Friction::coordinated with friction on.
 void evaluate_near_pairs(std::size_t count, const std::uint32_t* ia, const std::uint32_t* ib,
                          const double* previous, const ForceLoop::ConstantColumns& constants,
                          const ParticleState& state, ForceLoop::NearColumns& out,
-                         const PairCoefficients& c) {
+                         const PairCoefficients& c, const double* contacts) {
     const bool vdw = RuntimeTerms::vdw(c);
     const bool slide = RuntimeTerms::slide(c);
     const bool roll = RuntimeTerms::roll(c);
     const auto run = [&](auto terms) {
-        evaluate_near_pairs<decltype(terms)>(count, ia, ib, previous, constants, state, out, c);
+        using Terms = decltype(terms);
+        if (contacts != nullptr && (Terms::slide(c) || Terms::roll(c))) {
+            evaluate_near_pairs<Terms, true>(count, ia, ib, previous, constants, state, out, c,
+                                             contacts);
+        } else {
+            evaluate_near_pairs<Terms, false>(count, ia, ib, previous, constants, state, out, c,
+                                              nullptr);
+        }
     };
     if (vdw) {
         if (slide) {
@@ -712,7 +723,8 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
     }
     evaluate_near_pairs(count, work.touching_a.data(), work.touching_b.data(),
                         work.touching_previous.data(), work.kept_constants, state,
-                        work.touching_out, c);
+                        work.touching_out, c,
+                        share_contacts_.empty() ? nullptr : share_contacts_.data());
 }
 
 void ForceLoop::reduce_far_field(ParticleState& state, const PairCoefficients& c, std::size_t first,
@@ -790,6 +802,18 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
                                   : 0.0;
     if (c.hamaker_erg != 0.0 && c.vdw_cutoff_radii > 0.0) {
         update_neighbour_list(state, c, start);
+    }
+    // Friction::coordinated: each monomer's contacts at the previous
+    // evaluation (the history's), which divide its pairs' friction clamps.
+    share_contacts_.clear();
+    if (c.friction == Friction::coordinated && (c.mu_slide != 0.0 || c.mu_roll != 0.0)) {
+        share_contacts_.assign(n, 0.0);
+        for (const Contact& contact : previous) {
+            if (contact.a < n && contact.b < n) {
+                share_contacts_[contact.a] += 1.0;
+                share_contacts_[contact.b] += 1.0;
+            }
+        }
     }
     const std::size_t chunks = chunk_count();
     const std::size_t pairs = n < 2 ? 0 : n * (n - 1) / 2;

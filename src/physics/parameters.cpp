@@ -90,9 +90,18 @@ void validate(const PhysicsParameters& p) {
                          "0 (off) or [0.5, 1000]");
     }
     require_switch("hysteresis", p.hysteresis);
-    require_switch("friction", p.friction);
+    if (p.friction != Friction::clamped && p.friction != Friction::literal &&
+        p.friction != Friction::coordinated) {
+        throw InputError("friction", std::to_string(static_cast<int>(p.friction)),
+                         "clamped, literal, coordinated");
+    }
     if (p.engine != Engine::cpu && p.engine != Engine::batched) {
         throw InputError("engine", std::to_string(static_cast<int>(p.engine)), "cpu, batched");
+    }
+    if (p.engine == Engine::batched && p.friction == Friction::coordinated) {
+        // The batched engine's kernels count no contacts per monomer.
+        throw InputError("friction", "coordinated",
+                         "clamped, literal with engine = batched (coordinated: engine = cpu only)");
     }
     if (p.model_revision < 1 || p.model_revision > current_model_revision) {
         throw InputError("model_revision", std::to_string(p.model_revision),
@@ -132,10 +141,16 @@ Engine parse_engine(std::string_view text) {
 }
 
 std::string_view to_string(Friction friction) {
-    return switch_name(friction);
+    return friction == Friction::coordinated ? "coordinated" : switch_name(friction);
 }
 
 Friction parse_friction(std::string_view text) {
+    if (text == "coordinated") {
+        return Friction::coordinated;
+    }
+    if (text != "clamped" && text != "literal") {
+        throw InputError("friction", std::string(text), "clamped, literal, coordinated");
+    }
     return parse_switch<Friction>("friction", text);
 }
 

@@ -61,16 +61,30 @@ public:
             monomer.force_magnitude_sum = 0.0;
             monomer.torque_magnitude_sum = 0.0;
         }
+        // Friction::coordinated: each monomer's contacts at the previous
+        // evaluation (a finite history) divide its pairs' friction clamps.
+        std::vector<double> contacts(n, 0.0);
         for (std::size_t i = 0; i < n; ++i) {
             for (std::size_t j = i + 1; j < n; ++j) {
-                pair(m[i], m[j], history_[i * n + j], c);
+                if (std::isfinite(history_[i * n + j])) {
+                    contacts[i] += 1.0;
+                    contacts[j] += 1.0;
+                }
+            }
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+            for (std::size_t j = i + 1; j < n; ++j) {
+                const double share = c.friction == Friction::coordinated
+                                         ? std::max({1.0, contacts[i], contacts[j]})
+                                         : 1.0;
+                pair(m[i], m[j], history_[i * n + j], c, share);
             }
         }
     }
 
 private:
     static void pair(ReferenceMonomer& a, ReferenceMonomer& b, double& history,
-                     const PairCoefficients& c) {
+                     const PairCoefficients& c, double share) {
         const double ra = a.radius_cm;
         const double rb = b.radius_cm;
         const Vec3 d = b.position_cm - a.position_cm;
@@ -118,8 +132,9 @@ private:
                                  dot(d * (ra / (ra + rb)), d * (ra / (ra + rb))) / inertia_a +
                                  dot(d * (rb / (ra + rb)), d * (rb / (ra + rb))) / inertia_b;
             double slide_magnitude = c.mu_slide * elastic;
-            if (c.friction == Friction::clamped) {
-                slide_magnitude = std::min(slide_magnitude, v_t_norm / (kappa * c.time_step_s));
+            if (c.friction != Friction::literal) {
+                slide_magnitude =
+                    std::min(slide_magnitude, v_t_norm / (kappa * c.time_step_s * share));
             }
             const Vec3 slide =
                 v_t_norm > friction_speed_floor_cm_s ? (slide_magnitude / v_t_norm) * v_t : Vec3{};
@@ -128,11 +143,12 @@ private:
             const Vec3 w = cross(a.spin_rad_s - b.spin_rad_s, n);
             const double w_norm = std::sqrt(dot(w, w));
             double roll_magnitude = c.mu_roll * elastic;
-            if (c.friction == Friction::clamped) {
-                // What stops the rolling ℓ|ω_d × n̂| within Δt.
+            if (c.friction != Friction::literal) {
+                // What stops the rolling ℓ|ω_d × n̂| within Δt (coordinated:
+                // within `share` steps).
                 roll_magnitude =
                     std::min(roll_magnitude, w_norm / (lever * (1.0 / inertia_a + 1.0 / inertia_b) *
-                                                       c.time_step_s));
+                                                       c.time_step_s * share));
             }
             const Vec3 roll = lever * w_norm > friction_speed_floor_cm_s
                                   ? (-roll_magnitude / w_norm) * w

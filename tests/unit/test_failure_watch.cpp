@@ -13,6 +13,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 
 namespace dustgrow {
 namespace {
@@ -208,6 +210,101 @@ TEST(ClampedFriction, ASpinningClusterDoesNotCreep) {
     EXPECT_TRUE(clamped.failure.empty()) << clamped.failure;
     EXPECT_GT(literal.energy.largest_rise_erg, 1e-21);
     EXPECT_LE(clamped.energy.largest_rise_erg, 1e-3 * literal.energy.largest_rise_erg);
+}
+
+/// The aggregate after collision 57 of a paper-profile growth at 3 K
+/// (tests/data/friction-share/), with its contact history: 59 monomers, 173
+/// contacts (3 to 12 a monomer), turning at ~2e3 rad/s, its contacts held
+/// in the sliding mode.
+struct StoredAggregate {
+    ParticleState particles;
+    ContactList contacts;
+};
+StoredAggregate stored_aggregate(const PhysicsParameters& physics) {
+    std::ifstream in(std::string(DUSTGROW_SOURCE_DIR) +
+                     "/tests/data/friction-share/n59-3K-constant.txt");
+    StoredAggregate out;
+    std::string line;
+    std::size_t monomers = 0;
+    std::size_t contacts = 0;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#') {
+            continue;
+        }
+        std::istringstream words(line);
+        std::string key;
+        if (monomers == 0 && (words >> key) && key == "monomers" && (words >> monomers)) {
+            for (std::size_t i = 0; i < monomers && std::getline(in, line); ++i) {
+                std::istringstream row(line);
+                double q[10];
+                for (double& value : q) {
+                    row >> value;
+                }
+                out.particles.add({q[0], q[1], q[2]}, {q[3], q[4], q[5]}, {q[6], q[7], q[8]}, q[9],
+                                  physics.density_g_cm3);
+            }
+            continue;
+        }
+        std::istringstream again(line);
+        if ((again >> key) && key == "contacts" && (again >> contacts)) {
+            for (std::size_t k = 0; k < contacts && std::getline(in, line); ++k) {
+                std::istringstream row(line);
+                Contact c;
+                int loading = 0;
+                row >> c.a >> c.b >> c.distance_cm >> loading >> c.elastic_dyn;
+                c.loading = loading != 0;
+                out.contacts.push_back(c);
+            }
+        }
+    }
+    return out;
+}
+
+/// The stored aggregate alone under the failure watch for `steps` steps.
+WatchedRun watch_stored(const StoredAggregate& aggregate, const PhysicsParameters& physics,
+                        std::uint64_t steps) {
+    const auto [r_min, r_max] = aggregate.particles.radius_range();
+    const StiffnessAndStep springs = stiffness_and_step(physics, r_min, r_max, 1.0);
+    System system(aggregate.particles, pair_coefficients(physics, springs), springs.dt_s, {},
+                  aggregate.contacts);
+    system.prepare();
+    FailureWatch watcher(system, physics);
+    WatchedRun run;
+    run.tolerance_erg = watcher.binding_tolerance_erg();
+    run.contacts = system.contacts().size();
+    while (system.steps() < steps && run.failure.empty()) {
+        system.step();
+        run.failure = watcher.check(system);
+    }
+    run.energy = watcher.energy();
+    run.steps = system.steps();
+    return run;
+}
+
+// The clamped friction stops each contact's slip within one step, but a
+// monomer with n contacts receives n such impulses at once: beyond n = 2 they
+// reverse its slip, and E_low creeps up at a rate that no halving of Δt cures
+// (the bound scales as 1/Δt). In real paper-profile growths at 3 K this
+// redid 14 of the collisions 30–68 and failed collision 69 after three
+// halvings (docs/measurements/friction-share.md). The coordinated form
+// divides each bound by the larger contact count of the pair's monomers: on
+// the stored aggregate E_low only falls.
+TEST(CoordinatedFriction, AStoredAggregateDoesNotCreep) {
+    PhysicsParameters physics = paper_profile();
+    const StoredAggregate aggregate = stored_aggregate(physics);
+    ASSERT_EQ(aggregate.particles.size(), 59u);
+    ASSERT_EQ(aggregate.contacts.size(), 173u);
+    constexpr std::uint64_t steps = 256 * FailureWatch::energy_window;
+    const WatchedRun clamped = watch_stored(aggregate, physics, steps);
+    physics.friction = Friction::coordinated;
+    const WatchedRun coordinated = watch_stored(aggregate, physics, steps);
+    std::printf("stored 59-monomer aggregate, %llu steps; largest rise of E_low above its running "
+                "minimum: clamped friction %.3e erg, coordinated %.3e erg; tolerance %.3e erg\n",
+                static_cast<unsigned long long>(steps), clamped.energy.largest_rise_erg,
+                coordinated.energy.largest_rise_erg, clamped.tolerance_erg);
+    EXPECT_GT(clamped.energy.largest_rise_erg, 0.25 * clamped.tolerance_erg);
+    EXPECT_TRUE(coordinated.failure.empty()) << coordinated.failure;
+    EXPECT_LE(coordinated.energy.largest_rise_erg, 1e-3 * clamped.tolerance_erg);
 }
 
 // Energy injected at a quarter of the tolerance per check window, far below

@@ -87,6 +87,54 @@ TEST(ForceLoop, AgreesWithThePlainReferenceSummation) {
     }
 }
 
+// Friction::coordinated: each contact's clamps divided by the larger contact
+// count of its monomers at the previous evaluation. The production loop
+// agrees with the reference (which counts from its dense history); with no
+// history (every count 0, a share of 1) it gives the clamped form's bits.
+TEST(ForceLoop, CoordinatedFrictionAgreesWithTheReference) {
+    for (Configuration& config : configurations()) {
+        ParticleState s = config.state;
+        // Slow relative motion, so that the clamps bind.
+        for (std::size_t i = 0; i < s.size(); ++i) {
+            const double phase = static_cast<double>(i);
+            s.set_velocity(i, {1e-4 * std::sin(phase), 1e-4 * std::cos(phase), 0.0});
+            s.set_spin(i, {0.0, 3.0 * std::sin(2.0 * phase), 3.0 * std::cos(3.0 * phase)});
+        }
+        PairCoefficients c = paper_coefficients(s);
+        PairCoefficients clamped = c;
+        c.friction = Friction::coordinated;
+        ForceLoop loop(forced_parallel(1));
+        ForceLoop clamped_loop(forced_parallel(1));
+        ContactList previous, next, clamped_previous, clamped_next;
+        testing::ReferenceForceLoop reference;
+        std::vector<testing::ReferenceMonomer> m = testing::to_reference(s);
+        ParticleState t = s;
+        for (int pass = 0; pass < 2; ++pass) {
+            loop.compute(s, c, previous, next, HistoryStart::newly_touching);
+            std::swap(previous, next);
+            clamped_loop.compute(t, clamped, clamped_previous, clamped_next,
+                                 HistoryStart::newly_touching);
+            std::swap(clamped_previous, clamped_next);
+            reference.compute(m, c);
+            if (pass == 0) {
+                EXPECT_TRUE(same_forces(s, t)) << config.name;
+            }
+        }
+        bool shared = false;
+        for (std::size_t i = 0; i < s.size(); ++i) {
+            EXPECT_LE(norm(s.force(i) - m[i].force_dyn), 1e-13 * m[i].force_magnitude_sum)
+                << config.name << " monomer " << i;
+            EXPECT_LE(norm(s.torque(i) - m[i].torque_dyn_cm), 1e-13 * m[i].torque_magnitude_sum)
+                << config.name << " monomer " << i;
+            shared = shared || norm(s.torque(i) - t.torque(i)) > 1e-6 * m[i].torque_magnitude_sum;
+        }
+        // Where monomers have several contacts, the share changed the torques.
+        std::printf("%s: %zu contacts, share changed the torques: %s\n", config.name,
+                    previous.size(), shared ? "yes" : "no");
+        EXPECT_EQ(shared, previous.size() > s.size() / 2) << config.name;
+    }
+}
+
 // A shaken aggregate: every evaluation moves each monomer at random by up to
 // 8 % of r0 (and the outer ones outward and back), so pairs enter and leave
 // contact and the near band (0 ≤ gap < h_min, the held force only) every few

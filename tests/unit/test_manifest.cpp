@@ -594,6 +594,20 @@ TEST(ManifestPhysics, HysteresisAndModelRevision) {
     const std::string e = error_of(manifest_text() + "[physics]\nhysteresis = \"chatter\"\n");
     EXPECT_NE(e.find("physics.hysteresis"), std::string::npos) << e;
     EXPECT_NE(e.find("literal"), std::string::npos) << e;
+    // The coordinated friction: another model option, the same draws.
+    const Manifest coordinated = parse(manifest_text() + "[physics]\nfriction = \"coordinated\"\n");
+    EXPECT_EQ(coordinated.physics.friction, Friction::coordinated);
+    EXPECT_EQ(coordinated.profile, "paper");
+    EXPECT_NE(campaign_physics_text(coordinated).find("friction = coordinated\n"),
+              std::string::npos);
+    const std::vector<Task> shared = expand_tasks(coordinated);
+    ASSERT_EQ(shared.size(), a.size());
+    EXPECT_NE(shared[0].id, a[0].id);
+    EXPECT_EQ(draw_identity(shared[0].growth), draw_identity(a[0].growth));
+    const std::string batched =
+        error_of(manifest_text() + "[physics]\nfriction = \"coordinated\"\nengine = \"batched\"\n");
+    EXPECT_NE(batched.find("coordinated"), std::string::npos) << batched;
+    EXPECT_NE(batched.find("engine = cpu only"), std::string::npos) << batched;
     // The stored text of a first-wave campaign lacks the model lines: the
     // difference names both revisions.
     std::string first_wave = text;

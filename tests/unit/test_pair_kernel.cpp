@@ -268,6 +268,57 @@ TEST(Contact, ClampedFrictionNeverReversesASlip) {
     }
 }
 
+// Coordinated friction: the clamp's bound divided by the share, the larger
+// contact count of the two monomers (at least 1); a share of 1 is the clamped
+// form's bits, a fast slip still gets the Coulomb force.
+TEST(Contact, CoordinatedFrictionDividesTheClampByTheShare) {
+    EXPECT_EQ(friction_share(0.0, 0.0), 1.0);
+    EXPECT_EQ(friction_share(1.0, 0.0), 1.0);
+    EXPECT_EQ(friction_share(3.0, 5.0), 5.0);
+    EXPECT_EQ(friction_share(6.0, 2.0), 6.0);
+    PairCoefficients c = coefficients();
+    c.hamaker_erg = 0.0;
+    const double ra = 1e-5;
+    const double rb = 2e-5;
+    const double d = ra + rb - 1e-8;
+    const MonomerKinematics a = at({}, ra);
+    const double elastic = 0.5 * c.k_out_dyn_cm * (ra + rb - d);
+    const double kappa = (1.0 / a.mass_g + 1.0 / at({}, rb).mass_g) *
+                         (1.0 + 2.5 * (d / (ra + rb)) * (d / (ra + rb)));
+    const double binding_speed = c.mu_slide * elastic * kappa * c.time_step_s;
+    const Vec3 separation{d, 0, 0};
+    for (const double fraction : {1e-3, 0.1, 0.3, 2.0, 30.0}) {
+        const MonomerKinematics b = moving(separation, {0, fraction * binding_speed, 0}, {}, rb);
+        const NearPairConstants k = near_pair_constants(ra, rb, a.mass_g, b.mass_g, c);
+        const MonomerMotion ma{a.velocity_cm_s, a.spin_rad_s};
+        const MonomerMotion mb{b.velocity_cm_s, b.spin_rad_s};
+        const PairForces clamped = near_pair_forces(k, ma, mb, separation, d * d, d, c);
+        const PairForces one = near_pair_forces(k, ma, mb, separation, d * d, d, c, 1.0);
+        EXPECT_EQ(one.force_on_a_dyn, clamped.force_on_a_dyn) << fraction;
+        EXPECT_EQ(one.torque_on_a_dyn_cm, clamped.torque_on_a_dyn_cm) << fraction;
+        EXPECT_EQ(one.torque_on_b_dyn_cm, clamped.torque_on_b_dyn_cm) << fraction;
+        const double share = 4.0;
+        const PairForces shared = near_pair_forces(k, ma, mb, separation, d * d, d, c, share);
+        const double coulomb = c.mu_slide * elastic;
+        if (fraction < 1.0) {
+            // Both clamps bind: the shared one stops the slip in `share` steps.
+            const double stop = fraction * binding_speed / (kappa * c.time_step_s * share);
+            EXPECT_NEAR(shared.force_on_a_dyn.y, stop, 1e-9 * stop) << fraction;
+            EXPECT_NEAR(shared.force_on_a_dyn.y, clamped.force_on_a_dyn.y / share, 1e-12 * stop)
+                << fraction;
+        } else if (fraction < share) {
+            // Only the shared clamp binds.
+            EXPECT_NEAR(clamped.force_on_a_dyn.y, coulomb, 1e-12 * coulomb) << fraction;
+            EXPECT_NEAR(shared.force_on_a_dyn.y, fraction / share * coulomb, 1e-9 * coulomb)
+                << fraction;
+        } else {
+            // Neither binds: the Coulomb force, the same bits.
+            EXPECT_EQ(shared.force_on_a_dyn, clamped.force_on_a_dyn) << fraction;
+            EXPECT_NEAR(shared.force_on_a_dyn.y, coulomb, 1e-12 * coulomb) << fraction;
+        }
+    }
+}
+
 TEST(Contact, VanDerWaalsIsHeldAtHminInContact) {
     const PairCoefficients c = coefficients();
     const double r = 1e-5;
@@ -471,6 +522,25 @@ TEST(Parameters, ValidateNamesTheBadValueAndRange) {
     p = {};
     p.dt_factor = std::numeric_limits<double>::quiet_NaN();
     EXPECT_THROW(validate(p), InputError);
+    p = {};
+    EXPECT_EQ(parse_friction("coordinated"), Friction::coordinated);
+    EXPECT_EQ(to_string(Friction::coordinated), "coordinated");
+    p.friction = Friction::coordinated;
+    EXPECT_NO_THROW(validate(p));
+    p.engine = Engine::batched; // its kernels count no contacts
+    try {
+        validate(p);
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.parameter(), "friction");
+        EXPECT_EQ(e.value(), "coordinated");
+    }
+    try {
+        parse_friction("shared");
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.allowed(), "clamped, literal, coordinated");
+    }
 }
 
 } // namespace

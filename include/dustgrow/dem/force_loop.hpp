@@ -262,6 +262,9 @@ private:
     std::vector<ChunkWork> chunks_;
     std::vector<Scratch> scratch_; ///< per thread
     AlignedVector radius_cubed_;
+    /// Friction::coordinated: each monomer's contacts in the previous list
+    /// (empty otherwise).
+    AlignedVector share_contacts_;
     /// The radii, masses, A and h_min the kept constants were computed with:
     /// any change drops every chunk's kept pairs.
     AlignedVector kept_radius_, kept_mass_;

@@ -28,6 +28,15 @@ enum class Friction : std::uint8_t {
     clamped,
     /// The reference code's friction stepped as written.
     literal,
+    /// The clamp with each contact's bound divided by the larger contact
+    /// count of its two monomers (at the previous force evaluation): the
+    /// clamps of a monomer's several contacts together stop its slip within
+    /// one step instead of reversing it. The clamped form's per-contact bound
+    /// overshoots by up to that count, and in compact aggregates (3 to 12
+    /// contacts a monomer at N = 59) this feeds energy in at any Δt
+    /// (docs/measurements/friction-share.md). Not a default: it changes every
+    /// trajectory where a monomer has several contacts.
+    coordinated,
 };
 
 } // namespace dustgrow
