@@ -166,16 +166,20 @@ int main(int argc, char** argv) {
             Profile profile;
             Path path;
             const char* name;
+            Friction friction = Friction::clamped;
         };
-        for (const Variant v : {Variant{Profile::paper, Path::automatic, "paper"},
-                                Variant{Profile::fast, Path::automatic, "fast"},
-                                Variant{Profile::fast, Path::list, "fast-list"},
-                                Variant{Profile::fast, Path::all_pairs, "fast-rows"}}) {
+        for (const Variant v :
+             {Variant{Profile::paper, Path::automatic, "paper"},
+              Variant{Profile::paper, Path::automatic, "paper-coordinated", Friction::coordinated},
+              Variant{Profile::fast, Path::automatic, "fast"},
+              Variant{Profile::fast, Path::list, "fast-list"},
+              Variant{Profile::fast, Path::all_pairs, "fast-rows"}}) {
             if (v.path != Path::automatic && !has_cutoff_paths<ForceLoopOptions>) {
                 continue;
             }
             PhysicsParameters physics = growth.parameters.physics;
             apply_profile(physics, v.profile);
+            physics.friction = v.friction;
             const std::string name = "step/" + file.stem().string() + "/" + v.name;
             benchmark::RegisterBenchmark(name.c_str(), [&growth, physics, v](benchmark::State& s) {
                 step_state(s, growth, physics, v.path);
