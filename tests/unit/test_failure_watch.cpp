@@ -221,34 +221,29 @@ struct StoredAggregate {
     ContactList contacts;
 };
 StoredAggregate stored_aggregate(const PhysicsParameters& physics) {
-    std::ifstream in(std::string(DUSTGROW_SOURCE_DIR) +
-                     "/tests/data/friction-share/n59-3K-constant.txt");
+    const std::string path =
+        std::string(DUSTGROW_SOURCE_DIR) + "/tests/data/friction-share/n59-3K-constant.txt";
+    std::ifstream in(path);
+    EXPECT_TRUE(in.good()) << "cannot read " << path;
     StoredAggregate out;
     std::string line;
-    std::size_t monomers = 0;
-    std::size_t contacts = 0;
     while (std::getline(in, line)) {
-        if (line.empty() || line[0] == '#') {
-            continue;
-        }
         std::istringstream words(line);
         std::string key;
-        if (monomers == 0 && (words >> key) && key == "monomers" && (words >> monomers)) {
-            for (std::size_t i = 0; i < monomers && std::getline(in, line); ++i) {
-                std::istringstream row(line);
-                double q[10];
+        std::size_t count = 0;
+        if (line.empty() || line[0] == '#' || !(words >> key >> count)) {
+            continue;
+        }
+        for (std::size_t k = 0; k < count && std::getline(in, line); ++k) {
+            std::istringstream row(line);
+            if (key == "monomers") {
+                double q[10] = {};
                 for (double& value : q) {
                     row >> value;
                 }
                 out.particles.add({q[0], q[1], q[2]}, {q[3], q[4], q[5]}, {q[6], q[7], q[8]}, q[9],
                                   physics.density_g_cm3);
-            }
-            continue;
-        }
-        std::istringstream again(line);
-        if ((again >> key) && key == "contacts" && (again >> contacts)) {
-            for (std::size_t k = 0; k < contacts && std::getline(in, line); ++k) {
-                std::istringstream row(line);
+            } else if (key == "contacts") {
                 Contact c;
                 int loading = 0;
                 row >> c.a >> c.b >> c.distance_cm >> loading >> c.elastic_dyn;
