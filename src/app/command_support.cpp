@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
+#include <iterator>
 #include <system_error>
 
 namespace dustgrow::app {
@@ -84,7 +85,8 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
            "loading switch of the contact spring: clamped (the default, physics.md 3.2: the "
            "loading surplus never more than stops the approach within one step) or literal (the "
            "paper's switch stepped as written; to measure what the clamp changes)")
-        ->check(CLI::IsMember({"clamped", "literal"}));
+        ->check(CLI::IsMember(
+            std::vector<std::string>(std::begin(hysteresis_names), std::end(hysteresis_names))));
     cmd.add_option_function<std::string>(
            "--friction", [&p](const std::string& text) { p.friction = parse_friction(text); },
            "discrete form of sliding and rolling friction: clamped (the default: the friction "
@@ -92,7 +94,8 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
            "overshoots slow slips and chatters; to measure what the clamp changes) or "
            "coordinated (the clamp divided by the larger contact count of the pair's monomers, "
            "so that a monomer's contacts together never reverse its slip; cpu engine only)")
-        ->check(CLI::IsMember({"clamped", "literal", "coordinated"}));
+        ->check(CLI::IsMember(
+            std::vector<std::string>(std::begin(friction_names), std::end(friction_names))));
 }
 
 CLI::Option* add_seed_option(CLI::App& cmd, const std::string& flag, std::uint64_t& seed,

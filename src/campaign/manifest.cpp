@@ -501,13 +501,12 @@ void read_physics(const Reader& in, const toml::table* table, Manifest& m) {
         }
     }
     if (const toml::node* node = table->get("hysteresis")) {
-        constexpr std::string_view switches[] = {"clamped", "literal"};
-        m.physics.hysteresis =
-            parse_hysteresis(switches[in.choice(*node, "physics.hysteresis", switches)]);
+        m.physics.hysteresis = parse_hysteresis(
+            hysteresis_names[in.choice(*node, "physics.hysteresis", hysteresis_names)]);
     }
     if (const toml::node* node = table->get("friction")) {
-        constexpr std::string_view forms[] = {"clamped", "literal", "coordinated"};
-        m.physics.friction = parse_friction(forms[in.choice(*node, "physics.friction", forms)]);
+        m.physics.friction =
+            parse_friction(friction_names[in.choice(*node, "physics.friction", friction_names)]);
     }
     if (const toml::node* node = table->get("engine")) {
         // Campaign-wide, part of every task's identity: never a rank's choice.

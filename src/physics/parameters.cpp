@@ -27,28 +27,39 @@ void require_non_negative(std::string_view name, double value) {
 
 namespace {
 
-/// The two model switches (Hysteresis, Friction) share their spelling.
-template <class Switch>
-std::string_view switch_name(Switch value) {
-    return value == Switch::literal ? "literal" : "clamped";
+/// A model switch's value as its name in hysteresis_names / friction_names
+/// (the enum's order).
+template <class Switch, std::size_t N>
+std::string_view switch_name(const std::string_view (&names)[N], Switch value) {
+    const auto k = static_cast<std::size_t>(value);
+    return k < N ? names[k] : std::string_view("(invalid)");
 }
 
-template <class Switch>
-Switch parse_switch(std::string_view name, std::string_view text) {
-    if (text == "clamped") {
-        return Switch::clamped;
+template <class Switch, std::size_t N>
+std::string allowed_names(const std::string_view (&names)[N]) {
+    std::string out;
+    for (const std::string_view name : names) {
+        out += (out.empty() ? "" : ", ") + std::string(name);
     }
-    if (text == "literal") {
-        return Switch::literal;
-    }
-    throw InputError(std::string(name), std::string(text), "clamped, literal");
+    return out;
 }
 
-template <class Switch>
-void require_switch(std::string_view name, Switch value) {
-    if (value != Switch::clamped && value != Switch::literal) {
+template <class Switch, std::size_t N>
+Switch parse_switch(const std::string_view (&names)[N], std::string_view name,
+                    std::string_view text) {
+    for (std::size_t k = 0; k < N; ++k) {
+        if (text == names[k]) {
+            return static_cast<Switch>(k);
+        }
+    }
+    throw InputError(std::string(name), std::string(text), allowed_names<Switch>(names));
+}
+
+template <class Switch, std::size_t N>
+void require_switch(const std::string_view (&names)[N], std::string_view name, Switch value) {
+    if (static_cast<std::size_t>(value) >= N) {
         throw InputError(std::string(name), std::to_string(static_cast<int>(value)),
-                         "clamped, literal");
+                         allowed_names<Switch>(names));
     }
 }
 
@@ -89,12 +100,8 @@ void validate(const PhysicsParameters& p) {
         throw InputError("rigid_approach_radii", format_exact(p.rigid_approach_radii),
                          "0 (off) or [0.5, 1000]");
     }
-    require_switch("hysteresis", p.hysteresis);
-    if (p.friction != Friction::clamped && p.friction != Friction::literal &&
-        p.friction != Friction::coordinated) {
-        throw InputError("friction", std::to_string(static_cast<int>(p.friction)),
-                         "clamped, literal, coordinated");
-    }
+    require_switch(hysteresis_names, "hysteresis", p.hysteresis);
+    require_switch(friction_names, "friction", p.friction);
     if (p.engine != Engine::cpu && p.engine != Engine::batched) {
         throw InputError("engine", std::to_string(static_cast<int>(p.engine)), "cpu, batched");
     }
@@ -119,11 +126,11 @@ void require_current_model(const PhysicsParameters& p) {
 }
 
 std::string_view to_string(Hysteresis hysteresis) {
-    return switch_name(hysteresis);
+    return switch_name(hysteresis_names, hysteresis);
 }
 
 Hysteresis parse_hysteresis(std::string_view text) {
-    return parse_switch<Hysteresis>("hysteresis", text);
+    return parse_switch<Hysteresis>(hysteresis_names, "hysteresis", text);
 }
 
 std::string_view to_string(Engine engine) {
@@ -141,17 +148,11 @@ Engine parse_engine(std::string_view text) {
 }
 
 std::string_view to_string(Friction friction) {
-    return friction == Friction::coordinated ? "coordinated" : switch_name(friction);
+    return switch_name(friction_names, friction);
 }
 
 Friction parse_friction(std::string_view text) {
-    if (text == "coordinated") {
-        return Friction::coordinated;
-    }
-    if (text != "clamped" && text != "literal") {
-        throw InputError("friction", std::string(text), "clamped, literal, coordinated");
-    }
-    return parse_switch<Friction>("friction", text);
+    return parse_switch<Friction>(friction_names, "friction", text);
 }
 
 std::string_view describe_model_revision(std::uint32_t revision) {

@@ -23,6 +23,7 @@ struct RestingScene {
     ParticleState particles;
     PairCoefficients coefficients;
     double dt_s = 0.0;
+    ContactList history; ///< the contacts the scene starts with (none: a fresh start)
 };
 
 constexpr double r0 = 1.0e-5;
@@ -99,7 +100,7 @@ struct WatchedRun {
 template <class Action>
 WatchedRun watch(const RestingScene& scene, const PhysicsParameters& physics, std::uint64_t steps,
                  Action between_checks) {
-    System system(scene.particles, scene.coefficients, scene.dt_s);
+    System system(scene.particles, scene.coefficients, scene.dt_s, {}, scene.history);
     system.prepare();
     FailureWatch watcher(system, physics);
     WatchedRun run;
@@ -215,17 +216,13 @@ TEST(ClampedFriction, ASpinningClusterDoesNotCreep) {
 /// The aggregate after collision 57 of a paper-profile growth at 3 K
 /// (tests/data/friction-share/), with its contact history: 59 monomers, 173
 /// contacts (3 to 12 a monomer), turning at ~2e3 rad/s, its contacts held
-/// in the sliding mode.
-struct StoredAggregate {
-    ParticleState particles;
-    ContactList contacts;
-};
-StoredAggregate stored_aggregate(const PhysicsParameters& physics) {
+/// in the sliding mode; its springs and step as a collision at 3 K sets them.
+RestingScene stored_aggregate(const PhysicsParameters& physics) {
     const std::string path =
         std::string(DUSTGROW_SOURCE_DIR) + "/tests/data/friction-share/n59-3K-constant.txt";
     std::ifstream in(path);
     EXPECT_TRUE(in.good()) << "cannot read " << path;
-    StoredAggregate out;
+    RestingScene scene;
     std::string line;
     while (std::getline(in, line)) {
         std::istringstream words(line);
@@ -241,39 +238,22 @@ StoredAggregate stored_aggregate(const PhysicsParameters& physics) {
                 for (double& value : q) {
                     row >> value;
                 }
-                out.particles.add({q[0], q[1], q[2]}, {q[3], q[4], q[5]}, {q[6], q[7], q[8]}, q[9],
-                                  physics.density_g_cm3);
+                scene.particles.add({q[0], q[1], q[2]}, {q[3], q[4], q[5]}, {q[6], q[7], q[8]},
+                                    q[9], physics.density_g_cm3);
             } else if (key == "contacts") {
                 Contact c;
                 int loading = 0;
                 row >> c.a >> c.b >> c.distance_cm >> loading >> c.elastic_dyn;
                 c.loading = loading != 0;
-                out.contacts.push_back(c);
+                scene.history.push_back(c);
             }
         }
     }
-    return out;
-}
-
-/// The stored aggregate alone under the failure watch for `steps` steps.
-WatchedRun watch_stored(const StoredAggregate& aggregate, const PhysicsParameters& physics,
-                        std::uint64_t steps) {
-    const auto [r_min, r_max] = aggregate.particles.radius_range();
+    const auto [r_min, r_max] = scene.particles.radius_range();
     const StiffnessAndStep springs = stiffness_and_step(physics, r_min, r_max, 1.0);
-    System system(aggregate.particles, pair_coefficients(physics, springs), springs.dt_s, {},
-                  aggregate.contacts);
-    system.prepare();
-    FailureWatch watcher(system, physics);
-    WatchedRun run;
-    run.tolerance_erg = watcher.binding_tolerance_erg();
-    run.contacts = system.contacts().size();
-    while (system.steps() < steps && run.failure.empty()) {
-        system.step();
-        run.failure = watcher.check(system);
-    }
-    run.energy = watcher.energy();
-    run.steps = system.steps();
-    return run;
+    scene.coefficients = pair_coefficients(physics, springs);
+    scene.dt_s = springs.dt_s;
+    return scene;
 }
 
 // The clamped friction stops each contact's slip within one step, but a
@@ -286,13 +266,13 @@ WatchedRun watch_stored(const StoredAggregate& aggregate, const PhysicsParameter
 // the stored aggregate E_low only falls.
 TEST(CoordinatedFriction, AStoredAggregateDoesNotCreep) {
     PhysicsParameters physics = paper_profile();
-    const StoredAggregate aggregate = stored_aggregate(physics);
+    const RestingScene aggregate = stored_aggregate(physics);
     ASSERT_EQ(aggregate.particles.size(), 59u);
-    ASSERT_EQ(aggregate.contacts.size(), 173u);
+    ASSERT_EQ(aggregate.history.size(), 173u);
     constexpr std::uint64_t steps = 256 * FailureWatch::energy_window;
-    const WatchedRun clamped = watch_stored(aggregate, physics, steps);
+    const WatchedRun clamped = watch(aggregate, physics, steps);
     physics.friction = Friction::coordinated;
-    const WatchedRun coordinated = watch_stored(aggregate, physics, steps);
+    const WatchedRun coordinated = watch(stored_aggregate(physics), physics, steps);
     std::printf("stored 59-monomer aggregate, %llu steps; largest rise of E_low above its running "
                 "minimum: clamped friction %.3e erg, coordinated %.3e erg; tolerance %.3e erg\n",
                 static_cast<unsigned long long>(steps), clamped.energy.largest_rise_erg,

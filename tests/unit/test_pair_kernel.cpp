@@ -233,6 +233,25 @@ TEST(Contact, ClampedSwitchNeverMoreThanStopsTheApproach) {
     EXPECT_EQ(pair_forces(a, b, d - 1e-12, c).elastic_dyn, unloading);
 }
 
+/// Two monomers of 1e-5 and 2e-5 cm overlapping by 1e-8 cm, a at rest: the
+/// elastic force, the contact point's response to a tangential impulse κ,
+/// and the slip speed that one step's Coulomb impulse μ_s |F_el| Δt κ stops.
+struct SlipScene {
+    double ra, rb, d;
+    MonomerKinematics a;
+    double elastic, kappa, binding_speed;
+};
+SlipScene slip_scene(const PairCoefficients& c) {
+    const double ra = 1e-5;
+    const double rb = 2e-5;
+    const double d = ra + rb - 1e-8;
+    const MonomerKinematics a = at({}, ra);
+    const double elastic = 0.5 * c.k_out_dyn_cm * (ra + rb - d);
+    const double kappa = (1.0 / a.mass_g + 1.0 / at({}, rb).mass_g) *
+                         (1.0 + 2.5 * (d / (ra + rb)) * (d / (ra + rb)));
+    return {ra, rb, d, a, elastic, kappa, c.mu_slide * elastic * kappa * c.time_step_s};
+}
+
 // Clamped friction: a slip slower than one step's Coulomb impulse gets the
 // force that stops it within the step, |v_t|/(κ Δt); a faster one the Coulomb
 // force μ_s |F_el|, with the literal friction's bits.
@@ -242,14 +261,7 @@ TEST(Contact, ClampedFrictionNeverReversesASlip) {
     c.mu_roll = 0.0;
     PairCoefficients literal = c;
     literal.friction = Friction::literal;
-    const double ra = 1e-5;
-    const double rb = 2e-5;
-    const double d = ra + rb - 1e-8;
-    const MonomerKinematics a = at({}, ra);
-    const double elastic = 0.5 * c.k_out_dyn_cm * (ra + rb - d);
-    const double kappa = (1.0 / a.mass_g + 1.0 / at({}, rb).mass_g) *
-                         (1.0 + 2.5 * (d / (ra + rb)) * (d / (ra + rb)));
-    const double binding_speed = c.mu_slide * elastic * kappa * c.time_step_s;
+    const auto [ra, rb, d, a, elastic, kappa, binding_speed] = slip_scene(c);
     for (const double fraction : {1e-3, 0.3, 0.999, 1.001, 30.0}) {
         const MonomerKinematics b = moving({d, 0, 0}, {0, fraction * binding_speed, 0}, {}, rb);
         const PairForces f = pair_forces(a, b, d, c);
@@ -278,14 +290,7 @@ TEST(Contact, CoordinatedFrictionDividesTheClampByTheShare) {
     EXPECT_EQ(friction_share(6.0, 2.0), 6.0);
     PairCoefficients c = coefficients();
     c.hamaker_erg = 0.0;
-    const double ra = 1e-5;
-    const double rb = 2e-5;
-    const double d = ra + rb - 1e-8;
-    const MonomerKinematics a = at({}, ra);
-    const double elastic = 0.5 * c.k_out_dyn_cm * (ra + rb - d);
-    const double kappa = (1.0 / a.mass_g + 1.0 / at({}, rb).mass_g) *
-                         (1.0 + 2.5 * (d / (ra + rb)) * (d / (ra + rb)));
-    const double binding_speed = c.mu_slide * elastic * kappa * c.time_step_s;
+    const auto [ra, rb, d, a, elastic, kappa, binding_speed] = slip_scene(c);
     const Vec3 separation{d, 0, 0};
     for (const double fraction : {1e-3, 0.1, 0.3, 2.0, 30.0}) {
         const MonomerKinematics b = moving(separation, {0, fraction * binding_speed, 0}, {}, rb);

@@ -375,17 +375,17 @@ struct MonomerMotion {
 /// values of velocity Verlet).
 /// Written with selects rather than branches on per-pair values, so that a
 /// loop over pairs vectorises; only coefficients branch (a run-wide switch).
-/// `friction_share` (≥ 1) divides the clamped friction's bound, what stops the
+/// `share` (≥ 1) divides the clamped friction's bound, what stops the
 /// slip within one step: Friction::coordinated passes the larger contact
 /// count of the two monomers, so that the bounds of all the contacts of one
 /// monomer together cannot reverse its slip (friction_share()); 1 is the
 /// clamped form's bits.
 template <class Terms = RuntimeTerms>
-DUSTGROW_HD inline ContactForces
-contact_forces(const NearPairConstants& k, const MonomerMotion& a, const MonomerMotion& b,
-               const Vec3& separation, double distance_cm, double inverse_distance,
-               double overlap_cm, double previous_distance_cm, const PairCoefficients& c,
-               double friction_share = 1.0) {
+DUSTGROW_HD inline ContactForces contact_forces(const NearPairConstants& k, const MonomerMotion& a,
+                                                const MonomerMotion& b, const Vec3& separation,
+                                                double distance_cm, double inverse_distance,
+                                                double overlap_cm, double previous_distance_cm,
+                                                const PairCoefficients& c, double share = 1.0) {
     ContactForces out;
     out.loading = distance_cm < previous_distance_cm;
     const double reduced_mass = k.reduced_mass_g; // μ_ab
@@ -416,7 +416,7 @@ contact_forces(const NearPairConstants& k, const MonomerMotion& a, const Monomer
         // not bind the result is the literal friction's bits.
         const double ratio = distance_cm * inverse_sum; // d/(r_a + r_b)
         const double stop_scale =
-            reduced_mass / ((1.0 + 2.5 * ratio * ratio) * c.time_step_s * friction_share);
+            reduced_mass / ((1.0 + 2.5 * ratio * ratio) * c.time_step_s * share);
         const double coulomb_scale = c.mu_slide * elastic / speed;
         const double scale = c.friction == Friction::literal ? coulomb_scale
                              : stop_scale < coulomb_scale    ? stop_scale
@@ -437,7 +437,7 @@ contact_forces(const NearPairConstants& k, const MonomerMotion& a, const Monomer
         // (1/I_a + 1/I_b) Δt) for w = ℓ (ω_d × n̂), I = 0.4 m r².
         const double lever_squared = norm_squared(couple_lever);
         const double stop_scale =
-            1.0 / (lever_squared * k.inverse_inertias * c.time_step_s * friction_share);
+            1.0 / (lever_squared * k.inverse_inertias * c.time_step_s * share);
         const double coulomb_scale = c.mu_roll * elastic / speed;
         const double magnitude = c.friction == Friction::literal ? coulomb_scale
                                  : stop_scale < coulomb_scale    ? stop_scale
@@ -478,10 +478,10 @@ struct PairForces {
 /// `separation` = x_b − x_a, `distance_squared` its square. Branch-free in
 /// the pair's values, like contact_forces().
 template <class Terms = RuntimeTerms>
-DUSTGROW_HD inline PairForces
-near_pair_forces(const NearPairConstants& k, const MonomerMotion& a, const MonomerMotion& b,
-                 const Vec3& separation, double distance_squared, double previous_distance_cm,
-                 const PairCoefficients& c, double friction_share = 1.0) {
+DUSTGROW_HD inline PairForces near_pair_forces(const NearPairConstants& k, const MonomerMotion& a,
+                                               const MonomerMotion& b, const Vec3& separation,
+                                               double distance_squared, double previous_distance_cm,
+                                               const PairCoefficients& c, double share = 1.0) {
     PairForces out;
     const double distance = std::sqrt(distance_squared);
     const double inverse_distance = 1.0 / distance;
@@ -494,7 +494,7 @@ near_pair_forces(const NearPairConstants& k, const MonomerMotion& a, const Monom
     out.in_contact = touching;
     const ContactForces contact =
         contact_forces<Terms>(k, a, b, separation, distance, inverse_distance,
-                              touching ? -gap : 0.0, previous_distance_cm, c, friction_share);
+                              touching ? -gap : 0.0, previous_distance_cm, c, share);
     out.loading = touching & contact.loading; // not &&: no branch
     out.elastic_dyn = contact.elastic_dyn;
     out.force_on_a_dyn = contact.force_on_a_dyn;

@@ -77,14 +77,18 @@ struct PhysicsParameters {
     std::uint32_t model_revision = current_model_revision;
 };
 
+/// The model switches' names, in their enums' order (to_string, the parsers,
+/// the manifest and the command line all take them from here).
+inline constexpr std::string_view hysteresis_names[] = {"clamped", "literal"};
+inline constexpr std::string_view friction_names[] = {"clamped", "literal", "coordinated"};
 std::string_view to_string(Hysteresis hysteresis);
-/// Throws InputError naming the text and the allowed values ("clamped", "literal").
+/// Throws InputError naming the text and the allowed values (hysteresis_names).
 Hysteresis parse_hysteresis(std::string_view text);
 std::string_view to_string(Engine engine);
 /// Throws InputError naming the text and the allowed values ("cpu", "batched").
 Engine parse_engine(std::string_view text);
 std::string_view to_string(Friction friction);
-/// Throws InputError naming the text and the allowed values ("clamped", "literal").
+/// Throws InputError naming the text and the allowed values (friction_names).
 Friction parse_friction(std::string_view text);
 /// What a model revision changed, for messages that refuse to mix revisions.
 std::string_view describe_model_revision(std::uint32_t revision);
