@@ -2,10 +2,16 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# dustgrow_add_test(NAME LABEL SOURCES...): one GoogleTest executable whose
-# tests are registered with CTest individually under the given label.
+# dustgrow_add_test(NAME LABEL [THREADED filter] SOURCES...): one GoogleTest
+# executable whose tests are registered with CTest individually under the
+# given label. The tests the GoogleTest filter THREADED matches run
+# DUSTGROW_TEST_THREADS threads and reserve as many processors, so CTest never
+# runs another test beside them: OpenMP threads that wait for a partner whose
+# core another test holds can lose a time slice per force evaluation, and a
+# growth's many thousand evaluations then outlasted CTest's 900 s timeout in CI.
 function(dustgrow_add_test name label)
-    add_executable(${name} ${ARGN})
+    cmake_parse_arguments(PARSE_ARGV 2 arg "" "THREADED" "")
+    add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
     target_link_libraries(${name} PRIVATE dustgrow_archive dustgrow_metrics GTest::gtest
         GTest::gtest_main)
     target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/support")
@@ -15,26 +21,41 @@ function(dustgrow_add_test name label)
     target_compile_definitions(${name} PRIVATE
         "DUSTGROW_SHARED_DIR=\"${PROJECT_SOURCE_DIR}/../shared\"")
     add_dependencies(${name} dustgrow)
-    gtest_discover_tests(${name}
-        DISCOVERY_MODE PRE_TEST
-        PROPERTIES LABELS ${label})
+    if(arg_THREADED AND DUSTGROW_HAVE_OPENMP)
+        target_compile_definitions(${name} PRIVATE DUSTGROW_TEST_THREADS=${DUSTGROW_TEST_THREADS})
+        gtest_discover_tests(${name}
+            DISCOVERY_MODE PRE_TEST
+            TEST_FILTER "-${arg_THREADED}"
+            TEST_LIST ${name}_serial_tests
+            PROPERTIES LABELS ${label})
+        gtest_discover_tests(${name}
+            DISCOVERY_MODE PRE_TEST
+            TEST_FILTER "${arg_THREADED}"
+            TEST_LIST ${name}_threaded_tests
+            PROPERTIES LABELS ${label} PROCESSORS ${DUSTGROW_TEST_THREADS})
+    else()
+        gtest_discover_tests(${name}
+            DISCOVERY_MODE PRE_TEST
+            PROPERTIES LABELS ${label})
+    endif()
 endfunction()
+
+# The thread count of the tests that compare thread counts.
+set(DUSTGROW_TEST_THREADS 2)
 
 dustgrow_add_test(unit_core unit unit/test_random.cpp unit/test_portable_log.cpp)
 dustgrow_add_test(unit_physics unit unit/test_pair_kernel.cpp unit/test_stiffness.cpp)
-dustgrow_add_test(unit_dem unit unit/test_force_loop.cpp unit/test_two_body.cpp
-    unit/test_batch_engine.cpp)
-if(DUSTGROW_HAVE_OPENMP)
-    target_compile_definitions(unit_dem PRIVATE DUSTGROW_TEST_THREADS=2)
-endif()
+dustgrow_add_test(unit_dem unit THREADED "ForceLoop.*" unit/test_force_loop.cpp
+    unit/test_two_body.cpp unit/test_batch_engine.cpp)
 dustgrow_add_test(unit_growth unit unit/test_sampling.cpp unit/test_aggregate_file.cpp)
 target_link_libraries(unit_growth PRIVATE HDF5::HDF5) # to write foreign and corrupt files
 dustgrow_add_test(unit_metrics unit unit/test_metrics.cpp)
-dustgrow_add_test(unit_settling unit unit/test_settling.cpp unit/test_failure_watch.cpp
-    unit/test_batch_collisions.cpp)
+dustgrow_add_test(unit_settling unit THREADED "BatchCollisions.*" unit/test_settling.cpp
+    unit/test_failure_watch.cpp unit/test_batch_collisions.cpp)
 # tests/data/friction-share/ (a stored aggregate)
 target_compile_definitions(unit_settling PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
-dustgrow_add_test(unit_fast_paths unit unit/test_fast_paths.cpp unit/test_rigid_approach.cpp)
+dustgrow_add_test(unit_fast_paths unit THREADED "VdwCutoff.*" unit/test_fast_paths.cpp
+    unit/test_rigid_approach.cpp)
 dustgrow_add_test(unit_cli unit unit/test_cli.cpp unit/test_grow_cli.cpp unit/test_measure_cli.cpp
     unit/test_export_cli.cpp)
 target_compile_definitions(unit_cli PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
@@ -50,11 +71,9 @@ dustgrow_add_test(unit_ledger unit unit/test_ledger.cpp unit/test_worker_plan.cp
 target_link_libraries(unit_ledger PRIVATE dustgrow_campaign)
 target_compile_definitions(unit_ledger PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
-dustgrow_add_test(integration_growth integration integration/test_growth.cpp)
+dustgrow_add_test(integration_growth integration THREADED "*NotOnThreads*"
+    integration/test_growth.cpp)
 target_compile_definitions(integration_growth PRIVATE "DUSTGROW_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
-if(DUSTGROW_HAVE_OPENMP)
-    target_compile_definitions(integration_growth PRIVATE DUSTGROW_TEST_THREADS=2)
-endif()
 
 # `campaign report`, `export` and `measure` on archives made here (label
 # integration; runs Python with matplotlib, meshio and ASE: tools/install-deps).
