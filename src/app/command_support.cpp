@@ -93,7 +93,7 @@ void add_physics_options(CLI::App& cmd, PhysicsParameters& p) {
            "never more than stops a slip within one step), literal (a fixed magnitude that "
            "overshoots slow slips and chatters; to measure what the clamp changes) or "
            "coordinated (the clamp divided by the larger contact count of the pair's monomers, "
-           "so that a monomer's contacts together never reverse its slip; cpu engine only)")
+           "so that a monomer's contacts together never reverse its slip)")
         ->check(CLI::IsMember(
             std::vector<std::string>(std::begin(friction_names), std::end(friction_names))));
 }

@@ -17,8 +17,10 @@ BatchEngine::BatchEngine(std::uint32_t slots)
     }
 }
 
-std::uint32_t BatchEngine::add(const ParticleState& p, PairCoefficients coefficients, double dt_s) {
+std::uint32_t BatchEngine::add(const ParticleState& p, PairCoefficients coefficients, double dt_s,
+                               const ContactList& history) {
     const std::uint32_t s = append(p, coefficients, dt_s);
+    seed_history(s, history);
     evaluate(s, BatchHistory::current_distance);
     return s;
 }
@@ -40,12 +42,19 @@ std::uint32_t BatchEngine::add_restored(const ParticleState& p, PairCoefficients
         }
         std::copy(from->begin(), from->end(), to->begin() + begin);
     }
+    seed_history(s, history);
+    return s;
+}
+
+void BatchEngine::seed_history(std::uint32_t s, const ContactList& history) {
+    const std::uint32_t begin = offset_[s];
+    const std::size_t n = offset_[s + 1] - begin;
     // Each monomer's partners in ascending order, as an evaluation writes
     // them (the pair's distance is the same bits from either side).
     std::vector<std::vector<std::pair<std::uint32_t, double>>> rows(n);
     for (const Contact& c : history) {
         if (c.a >= c.b || c.b >= n) {
-            throw InputError("contact of a restored batch system",
+            throw InputError("contact in a batch system's history",
                              std::to_string(c.a) + "-" + std::to_string(c.b),
                              "pairs a < b of its " + std::to_string(n) + " monomers");
         }
@@ -64,7 +73,6 @@ std::uint32_t BatchEngine::add_restored(const ParticleState& p, PairCoefficients
             distance_[parity][at + k] = rows[i][k].second;
         }
     }
-    return s;
 }
 
 std::uint32_t BatchEngine::append(const ParticleState& p, PairCoefficients coefficients,

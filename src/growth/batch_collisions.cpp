@@ -140,7 +140,7 @@ BatchCollisions::add(const BatchCollisionSetup& setup, std::function<bool()> sto
     }
     const std::uint32_t k =
         setup.restore ? engine_.add_restored(p, setup.coefficients, setup.dt_s, *setup.restore)
-                      : engine_.add(p, setup.coefficients, setup.dt_s);
+                      : engine_.add(p, setup.coefficients, setup.dt_s, setup.history);
     const std::uint32_t begin = engine_.first_monomer(k);
     const auto [r_min, r_max] = p.radius_range();
     BatchCollisionState st;

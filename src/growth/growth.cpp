@@ -263,6 +263,7 @@ CollisionIntegration::CollisionIntegration(std::uint32_t index, ParticleState pa
         setup.miss_distance_cm = miss_distance_cm;
         setup.settle_steps = settle_steps_;
         setup.approach_steps = approach_steps_;
+        setup.history = history;
         batch_index_ = batch_->add(setup, [&control] { return stop_requested(control); });
         return;
     }
@@ -449,6 +450,7 @@ public:
         setup.physics = state.parameters.physics;
         setup.settle_steps = state.relax_steps_total;
         setup.relaxation = true;
+        setup.history = state.contacts;
         if (state.relax_steps_done > 0) {
             setup.start_step = state.relax_steps_done;
             setup.restore = state.contacts;

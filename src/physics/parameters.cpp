@@ -105,11 +105,6 @@ void validate(const PhysicsParameters& p) {
     if (p.engine != Engine::cpu && p.engine != Engine::batched) {
         throw InputError("engine", std::to_string(static_cast<int>(p.engine)), "cpu, batched");
     }
-    if (p.engine == Engine::batched && p.friction == Friction::coordinated) {
-        // The batched engine's kernels count no contacts per monomer.
-        throw InputError("friction", "coordinated",
-                         "clamped, literal with engine = batched (coordinated: engine = cpu only)");
-    }
     if (p.model_revision < 1 || p.model_revision > current_model_revision) {
         throw InputError("model_revision", std::to_string(p.model_revision),
                          "[1, " + std::to_string(current_model_revision) + "]");

@@ -588,25 +588,31 @@ TEST(Growth, NumericalFailuresAreRetriedThenNamed) {
 // (to 1e-9 relative), is retried with dt halved 3 times and then named.
 TEST(Growth, BatchedEngineRelaxesAsTheCpuEngineToRoundOff) {
     GrowthParameters p = quick(GrowthMethod::sticking, RadiusDistribution::constant, 3.0, 6, 3);
-    GrowthParameters batched = p;
-    batched.physics.engine = Engine::batched;
-    const GrowthState cpu = grow(p);
-    const GrowthState engine = grow(batched);
-    ASSERT_EQ(cpu.particles.size(), engine.particles.size());
-    EXPECT_EQ(cpu.relax_steps_done, engine.relax_steps_done);
-    EXPECT_GT(engine.relax_steps_done, 0u);
-    double largest = 0.0;
-    for (std::size_t i = 0; i < cpu.particles.size(); ++i) {
-        largest = std::max(largest, norm(cpu.particles.position(i) - engine.particles.position(i)));
-    }
-    EXPECT_LT(largest, 1e-6 * p.physics.radius_cm);
-    // Not the CPU loop's bits: the engine ran it (sticking has no collision
-    // before the relaxation, so nothing else could differ).
-    EXPECT_GT(largest, 0.0);
-    ASSERT_EQ(cpu.contacts.size(), engine.contacts.size());
-    for (std::size_t k = 0; k < cpu.contacts.size(); ++k) {
-        EXPECT_EQ(cpu.contacts[k].a, engine.contacts[k].a);
-        EXPECT_EQ(cpu.contacts[k].b, engine.contacts[k].b);
+    for (const Friction friction : {Friction::clamped, Friction::coordinated}) {
+        SCOPED_TRACE(std::string(to_string(friction)));
+        GrowthParameters q = p;
+        q.physics.friction = friction;
+        GrowthParameters batched = q;
+        batched.physics.engine = Engine::batched;
+        const GrowthState cpu = grow(q);
+        const GrowthState engine = grow(batched);
+        ASSERT_EQ(cpu.particles.size(), engine.particles.size());
+        EXPECT_EQ(cpu.relax_steps_done, engine.relax_steps_done);
+        EXPECT_GT(engine.relax_steps_done, 0u);
+        double largest = 0.0;
+        for (std::size_t i = 0; i < cpu.particles.size(); ++i) {
+            largest =
+                std::max(largest, norm(cpu.particles.position(i) - engine.particles.position(i)));
+        }
+        EXPECT_LT(largest, 1e-6 * p.physics.radius_cm);
+        // Not the CPU loop's bits: the engine ran it (sticking has no collision
+        // before the relaxation, so nothing else could differ).
+        EXPECT_GT(largest, 0.0);
+        ASSERT_EQ(cpu.contacts.size(), engine.contacts.size());
+        for (std::size_t k = 0; k < cpu.contacts.size(); ++k) {
+            EXPECT_EQ(cpu.contacts[k].a, engine.contacts[k].a);
+            EXPECT_EQ(cpu.contacts[k].b, engine.contacts[k].b);
+        }
     }
 
     struct Retries {
@@ -635,6 +641,8 @@ TEST(Growth, BatchedEngineRelaxesAsTheCpuEngineToRoundOff) {
         }
         return r;
     };
+    GrowthParameters batched = p;
+    batched.physics.engine = Engine::batched;
     const Retries a = unstable(p);
     const Retries b = unstable(batched);
     ASSERT_EQ(a.steps.size(), 3u);

@@ -42,6 +42,13 @@ BatchCollisionRun alone(const BatchCollisionSetup& setup) {
     return batch.run(0);
 }
 
+/// The run as it stands right after its first evaluation.
+BatchCollisionRun alone_snapshot(const BatchCollisionSetup& setup) {
+    BatchCollisions batch;
+    batch.add(setup);
+    return batch.snapshot(0);
+}
+
 void expect_same(const BatchCollisionRun& a, const BatchCollisionRun& b, const std::string& what) {
     SCOPED_TRACE(what);
     EXPECT_EQ(a.end, b.end);
@@ -163,6 +170,52 @@ TEST(BatchCollisions, TheEnginesELowIsTheCpuPathsToRoundOff) {
     }
     EXPECT_GE(with_contacts, 10);
     EXPECT_GE(culled, 10);
+}
+
+// Friction::coordinated at a collision's first evaluation: the contact
+// counts come from the history the collision starts with (the target's
+// contacts), on the engine as on the CPU path's System, which agree to
+// round-off; without that history the engine's forces are another's.
+TEST(BatchCollisions, ACollisionsFirstEvaluationCountsTheContactsItStartsWith) {
+    int shared = 0;
+    for (std::size_t k = 0; k < 12; ++k) {
+        BatchCollisionSetup setup =
+            placed(300 + k, 5 + k % 5, 30.0, Aim::at_target, short_windows(), k % 2 == 1);
+        setup.coefficients.friction = Friction::coordinated;
+        // The target slips on itself (a collision's start after the last
+        // one's settle window; at rest, friction would play no part).
+        ParticleState& p = setup.particles;
+        RandomStream rng(k, 7, 0, 0);
+        for (std::size_t i = 0; i + 1 < p.size(); ++i) {
+            p.vx[i] = rng.uniform(-1.0, 1.0);
+            p.vy[i] = rng.uniform(-1.0, 1.0);
+            p.wz[i] = 1e5 * rng.uniform(-1.0, 1.0);
+        }
+        PairCoefficients c = setup.coefficients;
+        c.time_step_s = setup.dt_s;
+        ForceLoop loop;
+        ParticleState first = p;
+        ContactList none;
+        loop.compute(first, c, none, setup.history, HistoryStart::current_distance);
+        System cpu(p, c, setup.dt_s, {}, setup.history);
+        cpu.prepare();
+        const ParticleState engine = alone_snapshot(setup).particles;
+        BatchCollisionSetup forgetful = setup;
+        forgetful.history.clear();
+        const ParticleState without = alone_snapshot(forgetful).particles;
+        const testing::TermScales scale = testing::term_scales(p, c);
+        bool differs = false;
+        SCOPED_TRACE("scene " + std::to_string(k));
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            EXPECT_LE(norm(engine.force(i) - cpu.particles().force(i)), 1e-13 * scale.force[i]);
+            EXPECT_LE(norm(engine.torque(i) - cpu.particles().torque(i)),
+                      1e-13 * scale.torque[i] + 1e-300);
+            differs =
+                differs || norm(without.torque(i) - engine.torque(i)) > 1e-6 * scale.torque[i];
+        }
+        shared += differs ? 1 : 0;
+    }
+    EXPECT_GE(shared, 3);
 }
 
 TEST(BatchCollisions, EventsAreNamedAsOnTheCpuPath) {

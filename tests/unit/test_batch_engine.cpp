@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -53,9 +54,15 @@ std::vector<Scene> scenes() {
         out.push_back({name + " cut-off 3", s, cut});
         cut.exact_index = static_cast<std::uint32_t>(s.size() - 1);
         out.push_back({name + " cut-off 3, last exact", s, cut});
+        PairCoefficients coordinated = c;
+        coordinated.friction = Friction::coordinated;
+        out.push_back({name + " coordinated", s, coordinated});
     };
     add("cluster40", testing::random_cluster(40, 3, false, 2e-2, 30.0));
     add("lognormal40", testing::random_cluster(40, 4, true, 2e-2, 30.0));
+    // Slow slips, where the friction's clamp (and so Friction::coordinated's
+    // share) binds rather than its Coulomb bound.
+    add("slow cluster40", testing::random_cluster(40, 5, false, 2e-2, 0.01));
     add("lattice27", testing::lattice(27, 1.999));
     add("gas27", testing::lattice(27, 2.05));
     return out;
@@ -75,28 +82,14 @@ TEST(BatchEngine, ForcesAgreeWithTheCpuLoopToRoundOff) {
         BatchEngine engine;
         const std::uint32_t s = engine.add(scene.state, c, c.time_step_s);
         const ParticleState batch = engine.particles(s);
-        std::size_t near_pairs = 0;
+        const testing::TermScales scale = testing::term_scales(cpu, c);
         for (std::size_t i = 0; i < cpu.size(); ++i) {
-            double force_scale = 0.0;
-            double torque_scale = 0.0;
-            for (std::size_t j = 0; j < cpu.size(); ++j) {
-                if (j == i) {
-                    continue;
-                }
-                const std::size_t a = std::min(i, j);
-                const std::size_t b = std::max(i, j);
-                const double d = norm(cpu.position(b) - cpu.position(a));
-                const PairForces f = pair_forces(cpu.kinematics(a), cpu.kinematics(b), d, c);
-                force_scale += norm(f.force_on_a_dyn);
-                torque_scale += norm(i == a ? f.torque_on_a_dyn_cm : f.torque_on_b_dyn_cm);
-                near_pairs += d < cpu.radius_cm[a] + cpu.radius_cm[b] + c.h_min_cm;
-            }
-            EXPECT_LE(norm(batch.force(i) - cpu.force(i)), 1e-13 * force_scale)
+            EXPECT_LE(norm(batch.force(i) - cpu.force(i)), 1e-13 * scale.force[i])
                 << scene.name << " monomer " << i;
-            EXPECT_LE(norm(batch.torque(i) - cpu.torque(i)), 1e-13 * torque_scale + 1e-300)
+            EXPECT_LE(norm(batch.torque(i) - cpu.torque(i)), 1e-13 * scale.torque[i] + 1e-300)
                 << scene.name << " monomer " << i;
         }
-        EXPECT_GT(near_pairs, 0u) << scene.name;
+        EXPECT_GT(scale.near_pairs, 0u) << scene.name;
         const ContactList contacts = engine.contacts(s);
         ASSERT_EQ(contacts.size(), next.size()) << scene.name;
         for (std::size_t k = 0; k < contacts.size(); ++k) {
@@ -106,6 +99,49 @@ TEST(BatchEngine, ForcesAgreeWithTheCpuLoopToRoundOff) {
         }
         EXPECT_FALSE(engine.overflowed(s));
     }
+}
+
+// Friction::coordinated reads each monomer's contacts at the previous
+// evaluation: the engine from its history table, which add() seeds from the
+// history it is given, the CPU loop from its previous list. A second
+// evaluation of each scene with the first one's contacts as that history:
+// round-off apart, and (where friction binds) not the clamped form's forces.
+TEST(BatchEngine, CoordinatedFrictionCountsTheContactsOfTheHistory) {
+    int shared = 0;
+    for (const Scene& scene : scenes()) {
+        if (scene.coefficients.friction != Friction::coordinated) {
+            continue;
+        }
+        SCOPED_TRACE(scene.name);
+        PairCoefficients c = scene.coefficients;
+        c.time_step_s = paper_dt(scene.state, 30.0);
+        ForceLoop loop;
+        ParticleState first = scene.state;
+        ContactList none, history;
+        loop.compute(first, c, none, history, HistoryStart::current_distance);
+        ParticleState cpu = scene.state;
+        ContactList next;
+        loop.compute(cpu, c, history, next, HistoryStart::current_distance);
+        BatchEngine engine;
+        const ParticleState batch =
+            engine.particles(engine.add(scene.state, c, c.time_step_s, history));
+        PairCoefficients clamped = c;
+        clamped.friction = Friction::clamped;
+        BatchEngine reference;
+        const ParticleState plain =
+            reference.particles(reference.add(scene.state, clamped, c.time_step_s, history));
+        const testing::TermScales scale = testing::term_scales(cpu, c);
+        bool differs = false;
+        for (std::size_t i = 0; i < cpu.size(); ++i) {
+            EXPECT_LE(norm(batch.force(i) - cpu.force(i)), 1e-13 * scale.force[i])
+                << "monomer " << i;
+            EXPECT_LE(norm(batch.torque(i) - cpu.torque(i)), 1e-13 * scale.torque[i] + 1e-300)
+                << "monomer " << i;
+            differs = differs || norm(batch.torque(i) - plain.torque(i)) > 1e-6 * scale.torque[i];
+        }
+        shared += differs ? 1 : 0;
+    }
+    EXPECT_GE(shared, 2); // the slow cluster and the lattice (six contacts at its centre)
 }
 
 // Stepped side by side with System (the same velocity-Verlet expressions and

@@ -604,10 +604,12 @@ TEST(ManifestPhysics, HysteresisAndModelRevision) {
     ASSERT_EQ(shared.size(), a.size());
     EXPECT_NE(shared[0].id, a[0].id);
     EXPECT_EQ(draw_identity(shared[0].growth), draw_identity(a[0].growth));
-    const std::string batched =
-        error_of(manifest_text() + "[physics]\nfriction = \"coordinated\"\nengine = \"batched\"\n");
-    EXPECT_NE(batched.find("coordinated"), std::string::npos) << batched;
-    EXPECT_NE(batched.find("engine = cpu only"), std::string::npos) << batched;
+    // Both engines have it: a task of each, the engine in the identity.
+    const Manifest batched =
+        parse(manifest_text() + "[physics]\nfriction = \"coordinated\"\nengine = \"batched\"\n");
+    EXPECT_EQ(batched.physics.friction, Friction::coordinated);
+    EXPECT_EQ(batched.physics.engine, Engine::batched);
+    EXPECT_NE(expand_tasks(batched)[0].id, shared[0].id);
     // The stored text of a first-wave campaign lacks the model lines: the
     // difference names both revisions.
     std::string first_wave = text;

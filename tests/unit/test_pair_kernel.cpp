@@ -532,14 +532,8 @@ TEST(Parameters, ValidateNamesTheBadValueAndRange) {
     EXPECT_EQ(to_string(Friction::coordinated), "coordinated");
     p.friction = Friction::coordinated;
     EXPECT_NO_THROW(validate(p));
-    p.engine = Engine::batched; // its kernels count no contacts
-    try {
-        validate(p);
-        FAIL() << "no error";
-    } catch (const InputError& e) {
-        EXPECT_EQ(e.parameter(), "friction");
-        EXPECT_EQ(e.value(), "coordinated");
-    }
+    p.engine = Engine::batched; // its kernels count the contacts in its history table
+    EXPECT_NO_THROW(validate(p));
     try {
         parse_friction("shared");
         FAIL() << "no error";

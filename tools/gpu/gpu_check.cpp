@@ -4,13 +4,14 @@
 //
 //   dustgrow_gpu_check OUTDIR [--host-only] [--quick]
 //
-// Parity: batches of 1, 7 and 64 systems of mixed sizes, radii and profiles
-// stepped by the host back end and by the CUDA back end must agree bit for
-// bit (positions, velocities, spins, forces, torques, history), after 1 step
-// (the pair forces) and after 200; so must 64 whole placed collisions with
-// their events (BatchCollisions: hits, misses, failures, the early end, the
-// cut-off), and short growths held in flight together (GrowthBatch: settle
-// 2e-5 s, relax 1e-5 s, 3 K, constant and lognormal, to N = 20). With
+// Parity: batches of 1, 7 and 64 systems of mixed sizes, radii, profiles and
+// friction forms stepped by the host back end and by the CUDA back end must
+// agree bit for bit (positions, velocities, spins, forces, torques, history),
+// after 1 step (the pair forces) and after 200; so must 64 whole placed
+// collisions with their events (BatchCollisions: hits, misses, failures, the
+// early end, the cut-off), and short growths held in flight together
+// (GrowthBatch: settle 2e-5 s, relax 1e-5 s, 3 K, constant and lognormal, to
+// N = 20). With
 // --host-only (no GPU) the same batches are compared with each system,
 // collision or growth run alone on the host. Any difference: the first one is
 // printed and the exit status is 1.
@@ -81,6 +82,9 @@ std::vector<System0> mixed(std::size_t count, std::uint64_t seed) {
     for (std::size_t k = 0; k < count; ++k) {
         out.push_back(
             cluster(2 + (k * 7 + seed) % 29, seed * 1000 + k, k % 2 == 1, k % 3 == 0 ? 3.0 : 0.0));
+        if (k % 4 == 2) { // the friction clamp shared by each monomer's contacts
+            out.back().coefficients.friction = Friction::coordinated;
+        }
     }
     return out;
 }

@@ -39,7 +39,11 @@ public:
     /// Adds a system (its forces are evaluated at once, every pair's history
     /// from its current distance, as System does before its first step);
     /// returns its index. `coefficients.time_step_s` is set to dt_s.
-    std::uint32_t add(const ParticleState& particles, PairCoefficients coefficients, double dt_s);
+    /// `history`: the pairs in contact before (System's contact list at its
+    /// first evaluation), which that evaluation reads only for
+    /// Friction::coordinated's contact counts, as the CPU loop does.
+    std::uint32_t add(const ParticleState& particles, PairCoefficients coefficients, double dt_s,
+                      const ContactList& history = {});
     /// Adds a system as it stood after a force evaluation: its forces and
     /// torques are those in `particles`, and `history` (the pairs in contact
     /// at that evaluation, sorted, with their distances: contacts() of the
@@ -98,6 +102,9 @@ private:
     std::uint32_t append(const ParticleState& particles, PairCoefficients coefficients,
                          double dt_s);
     void evaluate(std::uint32_t s, BatchHistory history);
+    /// `history` as system s's table for its next evaluation (both sides of
+    /// each pair, partners ascending, as an evaluation writes them).
+    void seed_history(std::uint32_t s, const ContactList& history);
     /// Throws InputError unless s names a system.
     void require_system(std::uint32_t s) const;
 

@@ -145,6 +145,32 @@ DUSTGROW_HD inline double batch_previous_distance(const BatchView& v, std::uint3
     return static_cast<double>(INFINITY);
 }
 
+/// Monomer i's entries in table `parity`: its contacts at the evaluation
+/// that wrote it (for a system just added, the pairs of the history it was
+/// added with), as the CPU loop counts them in its previous contact list.
+DUSTGROW_HD inline std::uint32_t batch_previous_contacts(const BatchView& v, std::uint32_t parity,
+                                                         std::uint32_t i) {
+    const std::uint32_t* partner = v.partner[parity] + static_cast<std::size_t>(i) * v.slots;
+    std::uint32_t count = 0;
+    while (count < v.slots && partner[count] != batch_no_partner) {
+        ++count;
+    }
+    return count;
+}
+
+/// The friction share of the near pair (i, j) (friction_share(); 1 unless
+/// Friction::coordinated with friction on): the larger of the two monomers'
+/// contact counts at the previous evaluation.
+DUSTGROW_HD inline double batch_friction_share(const BatchView& v, std::uint32_t parity,
+                                               std::uint32_t i, std::uint32_t j,
+                                               const PairCoefficients& c) {
+    if (c.friction != Friction::coordinated || (c.mu_slide == 0.0 && c.mu_roll == 0.0)) {
+        return 1.0;
+    }
+    return friction_share(static_cast<double>(batch_previous_contacts(v, parity, i)),
+                          static_cast<double>(batch_previous_contacts(v, parity, j)));
+}
+
 /// Partner j at `distance_cm` as monomer i's next entry (`count` so far) of
 /// the table an evaluation reading `parity` writes; past the slots, system s
 /// is flagged (its history would be incomplete).
@@ -221,8 +247,8 @@ DUSTGROW_HD inline void batch_monomer_forces(const BatchView& v, std::uint32_t s
         const MonomerKinematics& a = first ? me : other;
         const MonomerKinematics& b = first ? other : me;
         const double previous = batch_previous_distance(v, parity, i, j, history, distance_squared);
-        const PairForces f =
-            near_pair_forces(a, b, separation, distance_squared, previous, c); // pair_forces()'s
+        const PairForces f = near_pair_forces(a, b, separation, distance_squared, previous, c,
+                                              batch_friction_share(v, parity, i, j, c));
         if (first) {
             force += f.force_on_a_dyn;
             torque += f.torque_on_a_dyn_cm;
@@ -304,7 +330,8 @@ inline void batch_system_forces(const BatchView& v, std::uint32_t s, BatchHistor
             const double previous =
                 batch_previous_distance(v, parity, i, j, history, distance_squared);
             const PairForces f = near_pair_forces(batch_kinematics(v, i), batch_kinematics(v, j),
-                                                  separation, distance_squared, previous, c);
+                                                  separation, distance_squared, previous, c,
+                                                  batch_friction_share(v, parity, i, j, c));
             add(i, f.force_on_a_dyn, f.torque_on_a_dyn_cm, true);
             add(j, f.force_on_a_dyn, f.torque_on_b_dyn_cm, false);
             if (f.in_contact) {

@@ -53,6 +53,9 @@ struct BatchCollisionSetup {
     std::uint64_t settle_steps = 0; ///< a relaxation: the step at which it ends
     std::uint64_t approach_steps = 0;
     bool relaxation = false;
+    /// The pairs in contact before the run (the CPU path's System history):
+    /// the first evaluation's contact counts for Friction::coordinated.
+    ContactList history;
     /// Resuming a relaxation: the steps it had taken, the pairs in contact at
     /// its last force evaluation (the particles then carry that evaluation's
     /// forces), the energy rule's state and the early end rule's, as a

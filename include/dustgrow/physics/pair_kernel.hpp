@@ -508,13 +508,14 @@ DUSTGROW_HD inline PairForces near_pair_forces(const NearPairConstants& k, const
 
 /// The same from the two monomers' kinematics (their constants evaluated here).
 template <class Terms = RuntimeTerms>
-DUSTGROW_HD inline PairForces
-near_pair_forces(const MonomerKinematics& a, const MonomerKinematics& b, const Vec3& separation,
-                 double distance_squared, double previous_distance_cm, const PairCoefficients& c) {
+DUSTGROW_HD inline PairForces near_pair_forces(const MonomerKinematics& a,
+                                               const MonomerKinematics& b, const Vec3& separation,
+                                               double distance_squared, double previous_distance_cm,
+                                               const PairCoefficients& c, double share = 1.0) {
     return near_pair_forces<Terms>(
         near_pair_constants<Terms>(a.radius_cm, b.radius_cm, a.mass_g, b.mass_g, c),
         {a.velocity_cm_s, a.spin_rad_s}, {b.velocity_cm_s, b.spin_rad_s}, separation,
-        distance_squared, previous_distance_cm, c);
+        distance_squared, previous_distance_cm, c, share);
 }
 
 /// Whether a pair is near (h < h_min, or in contact when A = 0): the pairs
