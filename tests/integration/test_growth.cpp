@@ -659,6 +659,52 @@ TEST(Growth, BatchedEngineRelaxesAsTheCpuEngineToRoundOff) {
     }
 }
 
+// A collision growth's final relaxation with Friction::coordinated (its
+// monomers with up to four contacts): the batched engine counts each
+// monomer's contacts in its history table at every evaluation, the CPU loop
+// in its previous list, and the two relaxations of the same state stay
+// together to round-off growth. (The relaxation starts at rest, so its first
+// evaluation has no friction; a collision's first evaluation, which has, is
+// BatchCollisions.ACollisionsFirstEvaluationCountsTheContactsItStartsWith.)
+TEST(Growth, BatchedCoordinatedRelaxationFollowsTheCpuEngine) {
+    GrowthParameters p = quick(GrowthMethod::collision, RadiusDistribution::constant, 3.0, 6, 4);
+    p.physics.settle_time_s = 1e-5;
+    p.physics.friction = Friction::coordinated;
+    // The state as the relaxation starts (the checkpoint taken then).
+    std::optional<GrowthState> start;
+    GrowthControl control;
+    control.checkpoint = [&start](const GrowthState& s) {
+        if (s.phase == GrowthPhase::relaxing && s.relax_steps_done == 0 && !start) {
+            start = s;
+        }
+    };
+    grow(p, control);
+    ASSERT_TRUE(start.has_value());
+    const GrowthState& before = *start;
+    ASSERT_EQ(before.collisions.size(), 4u);
+    std::size_t most = 0;
+    for (std::size_t i = 0; i < before.particles.size(); ++i) {
+        std::size_t n = 0;
+        for (const Contact& c : before.contacts) {
+            n += c.a == i || c.b == i ? 1 : 0;
+        }
+        most = std::max(most, n);
+    }
+    ASSERT_GE(most, 2u) << "no monomer with several contacts: the share plays no part";
+    GrowthState cpu = before;
+    GrowthState engine = before;
+    engine.parameters.physics.engine = Engine::batched;
+    ASSERT_EQ(continue_growth(cpu, {}), GrowthStatus::complete);
+    ASSERT_EQ(continue_growth(engine, {}), GrowthStatus::complete);
+    EXPECT_EQ(cpu.relax_steps_done, engine.relax_steps_done);
+    double largest = 0.0;
+    for (std::size_t i = 0; i < cpu.particles.size(); ++i) {
+        largest = std::max(largest, norm(cpu.particles.position(i) - engine.particles.position(i)));
+    }
+    EXPECT_LT(largest, 1e-9 * p.physics.radius_cm);
+    EXPECT_GT(largest, 0.0); // the engine ran it
+}
+
 /// Starts `dustgrow ARGS` in the background and returns its process id.
 pid_t spawn(const std::string& arguments) {
     const pid_t pid = fork();
