@@ -35,7 +35,7 @@ std::string_view switch_name(const std::string_view (&names)[N], Switch value) {
     return k < N ? names[k] : std::string_view("(invalid)");
 }
 
-template <class Switch, std::size_t N>
+template <std::size_t N>
 std::string allowed_names(const std::string_view (&names)[N]) {
     std::string out;
     for (const std::string_view name : names) {
@@ -52,14 +52,14 @@ Switch parse_switch(const std::string_view (&names)[N], std::string_view name,
             return static_cast<Switch>(k);
         }
     }
-    throw InputError(std::string(name), std::string(text), allowed_names<Switch>(names));
+    throw InputError(std::string(name), std::string(text), allowed_names(names));
 }
 
 template <class Switch, std::size_t N>
 void require_switch(const std::string_view (&names)[N], std::string_view name, Switch value) {
     if (static_cast<std::size_t>(value) >= N) {
         throw InputError(std::string(name), std::to_string(static_cast<int>(value)),
-                         allowed_names<Switch>(names));
+                         allowed_names(names));
     }
 }
 

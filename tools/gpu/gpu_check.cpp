@@ -11,9 +11,8 @@
 // collisions with their events (BatchCollisions: hits, misses, failures, the
 // early end, the cut-off), and short growths held in flight together
 // (GrowthBatch: settle 2e-5 s, relax 1e-5 s, 3 K, constant and lognormal, to
-// N = 20). With
-// --host-only (no GPU) the same batches are compared with each system,
-// collision or growth run alone on the host. Any difference: the first one is
+// N = 20). With --host-only (no GPU) the same batches are compared with each
+// system, collision or growth run alone on the host. Any difference: the first one is
 // printed and the exit status is 1.
 //
 // Benchmark: system-steps per second of the batched engine for B = 1, 32,
