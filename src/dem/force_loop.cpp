@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #if DUSTGROW_HAVE_OPENMP
 #include <omp.h>
@@ -26,6 +27,7 @@ using Column = ForceLoop::NearOutput;
 /// and the partial sums are combined in a fixed tree. The association is
 /// fixed by the source, so the vectorised code rounds exactly as written.
 constexpr std::size_t lanes = 8;
+static_assert(lanes == ForceLoop::row_block, "the far-field rows' blocks are their lanes");
 
 double combine(const double (&lane)[lanes]) {
     return ((lane[0] + lane[1]) + (lane[2] + lane[3])) +
@@ -56,89 +58,117 @@ enum class Mask {
     general, ///< the cut-off distance of each pair from its radii
 };
 
-/// Row i of the pair triangle, far field: for each j > i (k = j − i − 1) the
-/// van der Waals force on i of pairs beyond the near limit, summed into
-/// row_sum and subtracted from reaction_* (the force on j); near[k] < 0 marks
+/// Row i of the pair triangle, far field: for each j > i the van der Waals
+/// force on i of pairs beyond the near limit, summed into row_sum and
+/// subtracted from reaction_*[j − base] (the force on j); near[j] < 0 marks
 /// the near pairs, which the caller sorts into touching ones (for
 /// near_pair_forces()) and held ones (F(h_min) only).
-/// Masked (M ≠ none): the van der Waals cut-off as a mask (a pair beyond it,
-/// neither of its monomers the exact one, adds ±0, which leaves every sum as
-/// it is: the sums start at +0 and never become −0), so the row gives the bits
-/// of far_field_list_row() over any list that holds every pair within the
-/// cut-off.
+/// The row is walked in blocks of `lanes` columns aligned to j (j mod lanes
+/// = 0), every block vectorised, the first and the last with the columns
+/// outside i < j < n masked: a masked column adds ±0 to its lane and
+/// subtracts ±0 from its reaction, which leaves every sum as it is (the sums
+/// start at +0 and never become −0). Pair j adds to the lane sum (j − i − 1)
+/// mod lanes, as far_field_list_row() adds it: the block's lane j mod lanes
+/// holds it, and the lanes are rotated back before they are combined. So the
+/// association of every sum is the row's own, while every row loads and
+/// stores the reactions at the same aligned places (a row's loads find the
+/// last row's stores whole) and no column is left to a scalar tail. The
+/// arrays x … r3 hold every column of the last block (padded to a multiple
+/// of lanes with finite values), as do near, squared and the reactions.
+/// Masked (M ≠ none): the van der Waals cut-off as a mask too (a pair beyond
+/// it, neither of its monomers the exact one, adds ±0), so the row gives the
+/// bits of far_field_list_row() over any list that holds every pair within
+/// the cut-off.
 /// Uniform: every radius of the system is the same (r_j = r_i and r_j³ =
 /// r_i³, the same values), so the pair's radius terms are the row's constants
 /// and are neither loaded nor recomputed per pair; the same expressions, the
 /// same bits.
 template <Mask M, bool ExactColumn, bool Uniform>
-void far_field_row(std::size_t count, double xi, double yi, double zi, double ri, double r3i,
-                   const double* __restrict xj, const double* __restrict yj,
-                   const double* __restrict zj, const double* __restrict rj,
-                   const double* __restrict r3j, double hamaker, double h_min, double cutoff,
-                   double uniform_cutoff_squared, std::size_t first, std::uint32_t exact,
-                   double* __restrict near, double* __restrict squared,
+void far_field_row(std::size_t i, std::size_t n, const double* __restrict x,
+                   const double* __restrict y, const double* __restrict z,
+                   const double* __restrict r, const double* __restrict r3, double hamaker,
+                   double h_min, double cutoff, double uniform_cutoff_squared, std::uint32_t exact,
+                   double* __restrict near, double* __restrict squared, std::size_t base,
                    double* __restrict reaction_x, double* __restrict reaction_y,
                    double* __restrict reaction_z, Vec3& row_sum) {
+    const std::size_t first = i + 1;
+    if (first >= n) {
+        row_sum = {};
+        return;
+    }
+    static_assert(M != Mask::uniform || Uniform, "one cut-off distance needs one radius");
+    const double xi = x[i];
+    const double yi = y[i];
+    const double zi = z[i];
+    const double ri = r[i];
+    const double r3i = r3[i];
     double sx[lanes] = {};
     double sy[lanes] = {};
     double sz[lanes] = {};
-    static_assert(M != Mask::uniform || Uniform, "one cut-off distance needs one radius");
-    const auto pair = [&](std::size_t k) {
-        const double rjk = Uniform ? ri : rj[k];
-        const double r3jk = Uniform ? r3i : r3j[k];
-        if constexpr (M == Mask::none) {
-            return far_pair(xj[k] - xi, yj[k] - yi, zj[k] - zi, ri, rjk, r3i, r3jk, hamaker, h_min);
-        } else {
-            const double dx = xj[k] - xi;
-            const double dy = yj[k] - yi;
-            const double dz = zj[k] - zi;
+    const auto block = [&](std::size_t start, auto checked) {
+        for (std::size_t l = 0; l < lanes; ++l) {
+            const std::size_t j = start + l;
+            const double rj = Uniform ? ri : r[j];
+            const double r3j = Uniform ? r3i : r3[j];
+            const double dx = x[j] - xi;
+            const double dy = y[j] - yi;
+            const double dz = z[j] - zi;
             const double distance_squared = dx * dx + dy * dy + dz * dz;
-            const double radius_sum = ri + rjk;
+            const double radius_sum = ri + rj;
             const double limit = vdw_near_limit_squared(radius_sum, h_min);
-            const double far = vdw_far_force_over_distance(distance_squared, radius_sum, ri - rjk,
-                                                           r3i * r3jk, hamaker);
-            // With one radius vdw_cutoff_distance_squared() has the same
-            // arguments, and so the same value, for every pair.
-            const double cutoff_squared = M == Mask::uniform
-                                              ? uniform_cutoff_squared
-                                              : vdw_cutoff_distance_squared(ri, rjk, cutoff);
-            bool culled = distance_squared > cutoff_squared;
-            if constexpr (ExactColumn) {
-                culled = culled && first + k != exact;
+            const double far = vdw_far_force_over_distance(distance_squared, radius_sum, ri - rj,
+                                                           r3i * r3j, hamaker);
+            bool off = false;
+            if constexpr (decltype(checked)::value) {
+                off = j < first || j >= n;
             }
-            // far_pair() with the cut-off folded into its select: a culled
-            // pair's force is dx·0 = ±0, which adds nothing to any sum.
-            const double scale = distance_squared < limit || culled ? 0.0 : far;
-            return FarPair{dx * scale, dy * scale, dz * scale, distance_squared - limit,
-                           distance_squared};
+            if constexpr (M != Mask::none) {
+                // With one radius vdw_cutoff_distance_squared() has the same
+                // arguments, and so the same value, for every pair.
+                const double cutoff_squared = M == Mask::uniform
+                                                  ? uniform_cutoff_squared
+                                                  : vdw_cutoff_distance_squared(ri, rj, cutoff);
+                bool culled = distance_squared > cutoff_squared;
+                if constexpr (ExactColumn) {
+                    culled = culled && j != exact;
+                }
+                off = off || culled;
+            }
+            // The one-pair kernel's far field with the mask folded into its
+            // select: a masked pair's force is dx·0 = ±0, which adds nothing.
+            const double scale = distance_squared < limit || off ? 0.0 : far;
+            const double fx = dx * scale;
+            const double fy = dy * scale;
+            const double fz = dz * scale;
+            sx[l] += fx;
+            sy[l] += fy;
+            sz[l] += fz;
+            near[j] = distance_squared - limit;
+            squared[j] = distance_squared;
+            reaction_x[j - base] -= fx;
+            reaction_y[j - base] -= fy;
+            reaction_z[j - base] -= fz;
         }
     };
-    std::size_t k = 0;
-    for (; k + lanes <= count; k += lanes) {
-        for (std::size_t l = 0; l < lanes; ++l) {
-            const FarPair p = pair(k + l);
-            sx[l] += p.fx;
-            sy[l] += p.fy;
-            sz[l] += p.fz;
-            near[k + l] = p.near;
-            squared[k + l] = p.distance_squared;
-            reaction_x[k + l] -= p.fx;
-            reaction_y[k + l] -= p.fy;
-            reaction_z[k + l] -= p.fz;
-        }
+    std::size_t start = first / lanes * lanes;
+    block(start, std::true_type{});
+    for (start += lanes; start + lanes <= n; start += lanes) {
+        block(start, std::false_type{});
     }
-    for (std::size_t l = 0; k < count; ++k, ++l) {
-        const FarPair p = pair(k);
-        sx[l] += p.fx;
-        sy[l] += p.fy;
-        sz[l] += p.fz;
-        near[k] = p.near;
-        squared[k] = p.distance_squared;
-        reaction_x[k] -= p.fx;
-        reaction_y[k] -= p.fy;
-        reaction_z[k] -= p.fz;
+    if (start < n) {
+        block(start, std::true_type{});
     }
-    row_sum = {combine(sx), combine(sy), combine(sz)};
+    // Lane L of the row, (j − first) mod lanes = L, is block lane (L + first) mod lanes.
+    double rx[lanes];
+    double ry[lanes];
+    double rz[lanes];
+    for (std::size_t l = 0; l < lanes; ++l) {
+        const std::size_t from = (l + first) % lanes;
+        rx[l] = sx[from];
+        ry[l] = sy[from];
+        rz[l] = sz[from];
+    }
+    row_sum = {combine(rx), combine(ry), combine(rz)};
 }
 
 /// Row i of the far field over its neighbour list (ascending j > i, k = j − i − 1):
@@ -368,8 +398,10 @@ void ForceLoop::plan(std::size_t n) {
     bounds_.push_back(n);
     const std::size_t chunks = bounds_.size() - 1;
     chunks_.resize(chunks);
+    // Every array a far-field row reads or writes holds its last block whole.
+    const std::size_t padded = padded_size(n);
     for (std::size_t c = 0; c < chunks; ++c) {
-        const std::size_t span = n - bounds_[c];
+        const std::size_t span = padded - reaction_base(bounds_[c]);
         chunks_[c].reaction_x.resize(span);
         chunks_[c].reaction_y.resize(span);
         chunks_[c].reaction_z.resize(span);
@@ -386,10 +418,15 @@ void ForceLoop::plan(std::size_t n) {
         chunks_[c].held_z.resize(chunk_pairs);
     }
     for (Scratch& s : scratch_) {
-        s.near.resize(n);
-        s.squared.resize(n);
+        s.near.resize(padded);
+        s.squared.resize(padded);
     }
-    radius_cubed_.resize(n);
+    // The padding is finite (0), which a masked column's arithmetic needs.
+    radius_cubed_.assign(padded, 0.0);
+    padded_x_.assign(padded, 0.0);
+    padded_y_.assign(padded, 0.0);
+    padded_z_.assign(padded, 0.0);
+    padded_radius_.assign(padded, 0.0);
 }
 
 void ForceLoop::update_neighbour_list(const ParticleState& state, const PairCoefficients& c,
@@ -532,9 +569,11 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
 
     // Far field, row by row; near pairs are collected.
     const bool culled = with_vdw && c.vdw_cutoff_radii > 0.0;
+    // The reactions of this chunk's rows are indexed j − base.
+    const std::size_t base = reaction_base(begin);
     for (std::size_t i = begin; i < end; ++i) {
         const std::size_t first = i + 1;
-        const std::size_t offset = first - begin;
+        const std::size_t offset = first - base;
         const std::size_t row = n - first;
         const auto row_i = static_cast<std::uint32_t>(i);
         const std::uint32_t* list = culled ? list_.j.data() + list_.start[i] : nullptr;
@@ -549,9 +588,9 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
                                c.exact_index, scratch.near.data(), scratch.squared.data(),
                                work.reaction_x.data() + offset, work.reaction_y.data() + offset,
                                work.reaction_z.data() + offset, row_sum);
-            work.reaction_x[i - begin] += row_sum.x;
-            work.reaction_y[i - begin] += row_sum.y;
-            work.reaction_z[i - begin] += row_sum.z;
+            work.reaction_x[i - base] += row_sum.x;
+            work.reaction_y[i - base] += row_sum.y;
+            work.reaction_z[i - base] += row_sum.z;
             for_each_near(scratch.near.data(), listed, [&](std::size_t t) {
                 sort_near_pair(state, row_i, list[t], scratch.squared[t], work);
             });
@@ -572,16 +611,14 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
                                     : far_field_row<Mask::uniform, false, true>)
                     : (exact_column ? far_field_row<Mask::general, true, false>
                                     : far_field_row<Mask::general, false, false>);
-            row_function(
-                row, state.x[i], state.y[i], state.z[i], state.radius_cm[i], radius_cubed_[i],
-                state.x.data() + first, state.y.data() + first, state.z.data() + first,
-                state.radius_cm.data() + first, radius_cubed_.data() + first, c.hamaker_erg,
-                c.h_min_cm, c.vdw_cutoff_radii, uniform_cutoff_squared_, first, c.exact_index,
-                scratch.near.data(), scratch.squared.data(), work.reaction_x.data() + offset,
-                work.reaction_y.data() + offset, work.reaction_z.data() + offset, row_sum);
-            work.reaction_x[i - begin] += row_sum.x;
-            work.reaction_y[i - begin] += row_sum.y;
-            work.reaction_z[i - begin] += row_sum.z;
+            row_function(i, n, padded_x_.data(), padded_y_.data(), padded_z_.data(),
+                         padded_radius_.data(), radius_cubed_.data(), c.hamaker_erg, c.h_min_cm,
+                         c.vdw_cutoff_radii, uniform_cutoff_squared_, c.exact_index,
+                         scratch.near.data(), scratch.squared.data(), base, work.reaction_x.data(),
+                         work.reaction_y.data(), work.reaction_z.data(), row_sum);
+            work.reaction_x[i - base] += row_sum.x;
+            work.reaction_y[i - base] += row_sum.y;
+            work.reaction_z[i - base] += row_sum.z;
         } else {
             contact_row(row, state.x[i], state.y[i], state.z[i], state.radius_cm[i],
                         state.x.data() + first, state.y.data() + first, state.z.data() + first,
@@ -598,9 +635,10 @@ void ForceLoop::evaluate_chunk(std::size_t chunk, const ParticleState& state,
             }
             continue;
         }
-        for_each_near(near, row, [&](std::size_t k) {
-            sort_near_pair(state, row_i, static_cast<std::uint32_t>(first + k), scratch.squared[k],
-                           work);
+        // The far-field row wrote column j's entries at j.
+        const double* squared = scratch.squared.data() + first;
+        for_each_near(near + first, row, [&](std::size_t k) {
+            sort_near_pair(state, row_i, static_cast<std::uint32_t>(first + k), squared[k], work);
         });
     }
 
@@ -750,9 +788,10 @@ void ForceLoop::add_chunk_sums(double* __restrict out, AlignedVector ChunkWork::
             break;
         }
         const std::size_t from = std::max(first, begin);
+        const std::size_t base = reaction_base(begin);
         const double* __restrict in = (chunks_[chunk].*component).data();
         for (std::size_t k = from; k < last; ++k) {
-            out[k] += in[k - begin];
+            out[k] += in[k - base];
         }
     }
 }
@@ -788,6 +827,11 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
         radius_cubed_[i] = ri * ri * ri;
         uniform = uniform && ri == state.radius_cm[0];
     }
+    // The far-field rows read the padded copies (their padding stays 0).
+    std::copy(state.x.begin(), state.x.end(), padded_x_.begin());
+    std::copy(state.y.begin(), state.y.end(), padded_y_.begin());
+    std::copy(state.z.begin(), state.z.end(), padded_z_.begin());
+    std::copy(state.radius_cm.begin(), state.radius_cm.end(), padded_radius_.begin());
     uniform_radius_ = uniform;
     // One radius: the held van der Waals force F(h_min) of every pair (0: not uniform).
     uniform_held_dyn_ =

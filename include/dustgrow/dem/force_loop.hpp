@@ -88,6 +88,19 @@ public:
     explicit ForceLoop(ForceLoopOptions options = {});
 
     const ForceLoopOptions& options() const noexcept { return options_; }
+
+    /// Columns of a far-field row's block (force_loop.cpp's lanes).
+    static constexpr std::size_t row_block = 8;
+    /// The arrays of the far-field rows hold whole blocks: n rounded up.
+    static constexpr std::size_t padded_size(std::size_t n) noexcept {
+        return (n + row_block - 1) / row_block * row_block;
+    }
+    /// A chunk's reactions are indexed j − base, base = its first row
+    /// rounded down to a block (a row's first block may begin before it).
+    static constexpr std::size_t reaction_base(std::size_t begin) noexcept {
+        return begin / row_block * row_block;
+    }
+
     void set_threads(int threads);
 
     /// Computes forces and torques of every particle into state.f* and
@@ -261,7 +274,9 @@ private:
     std::vector<std::size_t> bounds_; ///< chunk c holds rows [bounds_[c], bounds_[c+1])
     std::vector<ChunkWork> chunks_;
     std::vector<Scratch> scratch_; ///< per thread
-    AlignedVector radius_cubed_;
+    AlignedVector radius_cubed_;   ///< r³, padded with 0 to padded_size(n)
+    /// Positions and radii copied for the far-field rows, padded with 0.
+    AlignedVector padded_x_, padded_y_, padded_z_, padded_radius_;
     /// Friction::coordinated: each monomer's contacts in the previous list
     /// (empty otherwise).
     AlignedVector share_contacts_;
