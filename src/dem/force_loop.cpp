@@ -40,14 +40,20 @@ struct FarPair {
     double fx, fy, fz, near, distance_squared;
 };
 
+/// Masked: a pair with d² > mask_squared is masked out, its force dx·0 = ±0,
+/// which adds nothing to any sum (they start at +0 and never become −0):
+/// mask_squared is the cut-off distance², ∞ for a pair never culled, −∞ for a
+/// column outside the row.
+template <bool Masked = false>
 inline FarPair far_pair(double dx, double dy, double dz, double ri, double rj, double r3i,
-                        double r3j, double hamaker, double h_min) {
+                        double r3j, double hamaker, double h_min, double mask_squared = 0.0) {
     const double distance_squared = dx * dx + dy * dy + dz * dz;
     const double radius_sum = ri + rj;
     const double limit = vdw_near_limit_squared(radius_sum, h_min);
     const double far =
         vdw_far_force_over_distance(distance_squared, radius_sum, ri - rj, r3i * r3j, hamaker);
-    const double scale = distance_squared < limit ? 0.0 : far;
+    const bool masked = Masked && distance_squared > mask_squared;
+    const double scale = distance_squared < limit || masked ? 0.0 : far;
     return {dx * scale, dy * scale, dz * scale, distance_squared - limit, distance_squared};
 }
 
@@ -110,44 +116,33 @@ void far_field_row(std::size_t i, std::size_t n, const double* __restrict x,
             const std::size_t j = start + l;
             const double rj = Uniform ? ri : r[j];
             const double r3j = Uniform ? r3i : r3[j];
-            const double dx = x[j] - xi;
-            const double dy = y[j] - yi;
-            const double dz = z[j] - zi;
-            const double distance_squared = dx * dx + dy * dy + dz * dz;
-            const double radius_sum = ri + rj;
-            const double limit = vdw_near_limit_squared(radius_sum, h_min);
-            const double far = vdw_far_force_over_distance(distance_squared, radius_sum, ri - rj,
-                                                           r3i * r3j, hamaker);
-            bool off = false;
-            if constexpr (decltype(checked)::value) {
-                off = j < first || j >= n;
-            }
-            if constexpr (M != Mask::none) {
+            constexpr bool outside = decltype(checked)::value;
+            constexpr bool masked = M != Mask::none || outside;
+            double mask_squared = 0.0;
+            if constexpr (masked) {
+                constexpr double infinity = std::numeric_limits<double>::infinity();
                 // With one radius vdw_cutoff_distance_squared() has the same
                 // arguments, and so the same value, for every pair.
-                const double cutoff_squared = M == Mask::uniform
-                                                  ? uniform_cutoff_squared
-                                                  : vdw_cutoff_distance_squared(ri, rj, cutoff);
-                bool culled = distance_squared > cutoff_squared;
+                mask_squared = M == Mask::none      ? infinity
+                               : M == Mask::uniform ? uniform_cutoff_squared
+                                                    : vdw_cutoff_distance_squared(ri, rj, cutoff);
                 if constexpr (ExactColumn) {
-                    culled = culled && j != exact;
+                    mask_squared = j == exact ? infinity : mask_squared;
                 }
-                off = off || culled;
+                if constexpr (outside) {
+                    mask_squared = j < first || j >= n ? -infinity : mask_squared;
+                }
             }
-            // The one-pair kernel's far field with the mask folded into its
-            // select: a masked pair's force is dx·0 = ±0, which adds nothing.
-            const double scale = distance_squared < limit || off ? 0.0 : far;
-            const double fx = dx * scale;
-            const double fy = dy * scale;
-            const double fz = dz * scale;
-            sx[l] += fx;
-            sy[l] += fy;
-            sz[l] += fz;
-            near[j] = distance_squared - limit;
-            squared[j] = distance_squared;
-            reaction_x[j - base] -= fx;
-            reaction_y[j - base] -= fy;
-            reaction_z[j - base] -= fz;
+            const FarPair p = far_pair<masked>(x[j] - xi, y[j] - yi, z[j] - zi, ri, rj, r3i, r3j,
+                                               hamaker, h_min, mask_squared);
+            sx[l] += p.fx;
+            sy[l] += p.fy;
+            sz[l] += p.fz;
+            near[j] = p.near;
+            squared[j] = p.distance_squared;
+            reaction_x[j - base] -= p.fx;
+            reaction_y[j - base] -= p.fy;
+            reaction_z[j - base] -= p.fz;
         }
     };
     std::size_t start = first / lanes * lanes;
@@ -192,13 +187,11 @@ void far_field_list_row(const std::uint32_t* __restrict list, std::size_t count,
     double sz[lanes] = {};
     for (std::size_t t = 0; t < count; ++t) {
         const std::uint32_t j = list[t];
-        FarPair p = far_pair(x[j] - xi, y[j] - yi, z[j] - zi, ri, r[j], r3i, r3[j], hamaker, h_min);
-        if (!row_exact && j != exact &&
-            p.distance_squared > vdw_cutoff_distance_squared(ri, r[j], cutoff)) {
-            p.fx = 0.0;
-            p.fy = 0.0;
-            p.fz = 0.0;
-        }
+        const double mask_squared = row_exact || j == exact
+                                        ? std::numeric_limits<double>::infinity()
+                                        : vdw_cutoff_distance_squared(ri, r[j], cutoff);
+        const FarPair p = far_pair<true>(x[j] - xi, y[j] - yi, z[j] - zi, ri, r[j], r3i, r3[j],
+                                         hamaker, h_min, mask_squared);
         const std::size_t k = j - first;
         const std::size_t l = k % lanes;
         sx[l] += p.fx;
@@ -821,17 +814,18 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
         kept_hamaker_ = c.hamaker_erg;
         kept_h_min_ = c.h_min_cm;
     }
+    // The far-field rows read r, r³ and the positions from padded copies
+    // (their padding stays 0).
     bool uniform = n > 0;
     for (std::size_t i = 0; i < n; ++i) {
         const double ri = state.radius_cm[i];
+        padded_radius_[i] = ri;
         radius_cubed_[i] = ri * ri * ri;
         uniform = uniform && ri == state.radius_cm[0];
     }
-    // The far-field rows read the padded copies (their padding stays 0).
     std::copy(state.x.begin(), state.x.end(), padded_x_.begin());
     std::copy(state.y.begin(), state.y.end(), padded_y_.begin());
     std::copy(state.z.begin(), state.z.end(), padded_z_.begin());
-    std::copy(state.radius_cm.begin(), state.radius_cm.end(), padded_radius_.begin());
     uniform_radius_ = uniform;
     // One radius: the held van der Waals force F(h_min) of every pair (0: not uniform).
     uniform_held_dyn_ =
