@@ -115,6 +115,15 @@ add_test(NAME AccuracyReport.CollisionsSectionFollowsTheStatistics
 set_tests_properties(AccuracyReport.CollisionsSectionFollowsTheStatistics PROPERTIES
     LABELS integration TIMEOUT 300)
 
+# tools/accuracy-report --sections ensembles on made-up archives: fast paired
+# with a paper campaign's tasks, the bounds and χ² line, refused pairings
+# (label integration; seconds, runs nothing).
+add_test(NAME AccuracyReport.EnsembleSectionPairsTheCampaignTasks
+    COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/tools/test_accuracy_ensembles.py"
+        "${PROJECT_BINARY_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/accuracy-ensembles")
+set_tests_properties(AccuracyReport.EnsembleSectionPairsTheCampaignTasks PROPERTIES
+    LABELS integration TIMEOUT 300)
+
 # tools/bench-profiles --work: a benchmark growth continued over sittings is
 # the growth grown in one go; a different binary is refused (label integration).
 add_test(NAME BenchProfiles.WorkFolderResumesBitIdentically
