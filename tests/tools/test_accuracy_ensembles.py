@@ -2,12 +2,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """tools/accuracy-report --sections ensembles on made-up archives: the fast
 ensemble's tasks are paired with the 3 K and 1000 K collision tasks of a
-paper-profile campaign archive (--paper-archive; its other tasks, a failed
-one and cells of fewer than 3 pairs are left out), the table's Δ, bound
-|Δ| + 2 SE_pair and χ² line follow from the numbers, the preamble's scale
-paragraph and the model-revision note say what was regenerated, a second run
-leaves the file as the first left it, and archives whose seeds differ are
-refused naming the task. Runs nothing else (seconds).
+paper-profile campaign archive (--paper-archive; its other tasks, those of
+another N, a failed one and cells of fewer than 3 pairs are left out), the
+table's Δ and bound |Δ| + 2 SE_pair follow from the numbers, the χ² line
+fails a shift the same in every pair and passes (provisionally, with 5 pairs)
+one of t = 4.47 with the p-value its t distribution gives, the preamble's
+scale paragraph and the model-revision note say what was regenerated, a
+second run leaves the file as the first left it, and archives whose seeds or
+profiles are wrong are refused naming them. Runs nothing else (seconds).
 
     test_accuracy_ensembles.py BUILD_DIR WORK_DIR
 """
@@ -18,6 +20,7 @@ import subprocess
 import sys
 
 import h5py
+from scipy import stats
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -37,18 +40,20 @@ if os.path.exists(work):
 os.makedirs(work)
 
 
-def archive(path, tasks):
-    """tasks: (method, distribution, T, replica, status, steps, metrics, seed)."""
+def archive(path, tasks, profile):
+    """tasks: (method, distribution, T, replica, status, steps, metrics, seed[, N])."""
     with h5py.File(path, "w") as f:
+        f.attrs["physics_text"] = f"profile = {profile}\nmodel_revision = 2\n".encode()
         g = f.create_group("tasks")
-        for k, (method, distribution, t, replica, status, steps, metrics, seed) in enumerate(tasks):
+        for k, (method, distribution, t, replica, status, steps, metrics, seed,
+                *n) in enumerate(tasks):
             task = g.create_group(f"{k:016x}")
             a = task.attrs
             a["method"] = method.encode()
             a["distribution"] = distribution.encode()
             a["temperature_K"] = float(t)
             a["replica"] = replica
-            a["n_monomers"] = 30
+            a["n_monomers"] = n[0] if n else 30
             a["seed"] = seed
             a["status"] = status.encode()
             a["steps"] = steps
@@ -65,13 +70,16 @@ def seed(replica):
 paper_dim = [2.50, 2.52, 2.54, 2.56, 2.58]
 shift_3k = [0.01, 0.03, 0.01, 0.03, 0.02]  # Δ 0.02, SE_pair 0.01/√5
 shift_1000k = [0.01, -0.01, 0.01, -0.01, 0.0]  # Δ 0
+paper_abc = [0.25, 0.5, 0.75, 1.0, 1.25]  # + 0.125 in every pair, exactly: SE_pair 0
 paper, fast = [], []
 for r in range(5):
     for t, shift in ((3, shift_3k), (1000, shift_1000k)):
         paper.append(("collision", "constant", t, r, "complete", 1000,
-                      {"anc": 4.0, "fractal_dim": paper_dim[r]}, seed(r)))
+                      {"anc": 4.0, "fractal_dim": paper_dim[r], "p_abc": paper_abc[r]},
+                      seed(r)))
         fast.append(("collision", "constant", t, r, "complete", 100,
-                     {"anc": 4.0, "fractal_dim": paper_dim[r] + shift[r]}, seed(r)))
+                     {"anc": 4.0, "fractal_dim": paper_dim[r] + shift[r],
+                      "p_abc": paper_abc[r] + (0.125 if t == 3 else 0.0)}, seed(r)))
 # Two pairs only at 3 K lognormal: no cell.
 for r in range(2):
     paper.append(("collision", "lognormal", 3, r, "complete", 1000, {"fractal_dim": 2.6},
@@ -83,12 +91,15 @@ paper.append(("collision", "constant", 10, 0, "complete", 1000, {"fractal_dim": 
 paper.append(("sticking", "constant", 0, 0, "complete", 1000, {"fractal_dim": 9.0}, seed(0)))
 paper.append(("collision", "constant", 3, 5, "failed", 1000, {}, seed(5)))
 fast.append(("collision", "constant", 3, 5, "complete", 100, {"fractal_dim": 9.0}, seed(5)))
+# Another N of the same campaign, with another seed: neither paired nor refused.
+paper.append(("collision", "constant", 3, 0, "complete", 1000, {"fractal_dim": 9.0}, 555, 300))
 
 archives = os.path.join(work, "runs")
 os.makedirs(archives)
 paper_path = os.path.join(work, "campaign.h5")
-archive(paper_path, paper)
-archive(os.path.join(archives, "fast-n30.h5"), fast)
+fast_path = os.path.join(archives, "fast-n30.h5")
+archive(paper_path, paper, "paper")
+archive(fast_path, fast, "fast")
 
 old_note = ("**Model revision.** The sections \"dt factor, two-body\" were regenerated with model "
             "revision 2 (clamped hysteresis, the rolling couple, the accumulated energy rule, "
@@ -128,11 +139,15 @@ if first.returncode == 0:
           f"1000 K constant's row (no shift): {row}")
     row = [x for x in lines if x.startswith("| constant 3 K | anc |")]
     check(len(row) == 1 and "| — | yes |" in row[0], f"anc's row (SE 0): {row}")
+    row = [x for x in lines if x.startswith("| constant 3 K | p_abc |")]
+    check(len(row) == 1 and "| 0.125 |" in row[0] and "| — | 0.125 |" in row[0],
+          f"p_abc's row (the same shift in every pair): {row}")
     check(not any(x.startswith("| lognormal 3 K | fractal_dim |") for x in lines),
           "a cell of 2 pairs")
-    chi = [x for x in lines if x.startswith("Σ (Δ/SE_pair)²")]
-    check(len(chi) == 1 and "= 20.0 over 2 group × metric cells" in chi[0]
-          and "**significant (p < 0.01)" in chi[0], f"the χ² line: {chi}")
+    chi = [x for x in lines if x.startswith("χ² = ")]
+    check(len(chi) == 1 and chi[0].startswith("χ² = ∞ over 6 group × metric cells, p = 0:")
+          and "**significant (p < 0.01): the end-to-end check fails**" in chi[0],
+          f"the failing χ² line: {chi}")
     steps = [x for x in lines if x.startswith("| constant 3 K | 5 |")]
     check(len(steps) == 1 and "| 1e+03 | 100 | 10.0× |" in steps[0], f"the steps row: {steps}")
     scale = [x for x in lines if x.startswith("**Scale.**")]
@@ -142,17 +157,44 @@ if first.returncode == 0:
     check(len(notes) == 1 and "\"dt factor, two-body\", \"The fast profile against the paper "
           "profile\"" in notes[0] and "section, the knob rows included, was" in notes[0]
           and "--sections ensembles --n 30 --paper-archive" in notes[0], f"the note: {notes}")
-    second = subprocess.run(command, capture_output=True, text=True, timeout=120)
-    check(second.returncode == 0, f"second run: {second.stderr[-2000:]}")
-    check(open(path).read() == text, "a second run changed the file")
+
+# Without the constant shift: the χ² of the t = 4.47 cell (4 degrees of
+# freedom) and three cells of no shift passes, provisionally (5 pairs).
+for k, task in enumerate(fast):
+    if "p_abc" in task[6]:
+        fast[k] = task[:6] + (dict(task[6], p_abc=task[6]["p_abc"] - 0.125 * (task[2] == 3)),) + \
+            task[7:]
+archive(fast_path, fast, "fast")
+second = subprocess.run(command, capture_output=True, text=True, timeout=120)
+check(second.returncode == 0, f"second run: {second.returncode}: {second.stderr[-2000:]}")
+text = open(path).read()
+lines = text.split("\n")
+t = 0.02 / (0.01 / math.sqrt(5))
+expected_chi2 = stats.chi2.isf(2 * stats.t.sf(t, 4), 1)
+expected_p = stats.chi2.sf(expected_chi2, 6)
+chi = [x for x in lines if x.startswith("χ² = ")]
+check(len(chi) == 1 and chi[0].startswith(
+    f"χ² = {expected_chi2:.3g} over 6 group × metric cells, p = {expected_p:.2g}: not "
+    "significant (p ≥ 0.01), provisionally: some cells have only 5 pairs, the check is made "
+    "at 30."), f"the passing χ² line (expected {expected_chi2:.3g}, p {expected_p:.2g}): {chi}")
+third = subprocess.run(command, capture_output=True, text=True, timeout=120)
+check(third.returncode == 0, f"third run: {third.stderr[-2000:]}")
+check(open(path).read() == text, "a second run on the same archives changed the file")
 
 # Archives of another campaign seed are not paired.
 fast[4] = fast[4][:7] + (seed(2) + 1,)  # 3 K constant, replica 2
-archive(os.path.join(archives, "fast-n30.h5"), fast)
+archive(fast_path, fast, "fast")
 bad = subprocess.run(command, capture_output=True, text=True, timeout=120)
 check(bad.returncode != 0 and "not paired" in bad.stderr and "replica 2" in bad.stderr,
       f"different seeds: {bad.returncode}: {bad.stderr}")
 check(open(path).read() == text, "a refused run changed the file")
+# A fast archive given as the paper one is refused, naming it.
+fast[4] = fast[4][:7] + (seed(2),)
+archive(fast_path, fast, "fast")
+wrong = subprocess.run(command[:-4] + ["--paper-archive", fast_path, "--sections", "ensembles"],
+                       capture_output=True, text=True, timeout=120)
+check(wrong.returncode != 0 and "not a paper-profile archive" in wrong.stderr
+      and "fast-n30.h5" in wrong.stderr, f"a fast archive as the paper one: {wrong.stderr}")
 # A missing archive names itself.
 missing = subprocess.run(command[:-4] + ["--paper-archive", os.path.join(work, "none.h5"),
                                          "--sections", "ensembles"],
