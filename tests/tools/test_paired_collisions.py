@@ -5,7 +5,8 @@ settle window 5e-5 s, reference f_dt = 0.01): the pairing really pairs (a knob
 at its reference value gives bit-identical observables), a biased knob (the
 early end rule at half a contact's binding energy, which cuts the settle
 window short) is rejected by Hotelling's T², a second run reuses every run,
-and the observables' geometry agrees with closed forms.
+a report with the roles of the two swapped reuses them across roles and runs
+nothing, and the observables' geometry agrees with closed forms.
 
     test_paired_collisions.py BUILD_DIR WORK_DIR
 """
@@ -106,6 +107,27 @@ if first.returncode == 0:
           "the second run regrew sources")
     check(not [f for d, _, fs in os.walk(work) for f in fs if f.endswith(".partial.h5")],
           "partial runs left")
+    # The roles swapped, run nothing (--report-only): the biased knob's runs
+    # are the reference and the reference's (the identity knob's) the knob,
+    # each observation reused across roles; the bias is found again, with the
+    # opposite sign, and nothing is grown.
+    swapped = subprocess.run(
+        [TOOL, "--build", build, "--work", work, "--groups", "4-7:3:constant", "--pairs", "16",
+         "--knobs", identity, "--reference", biased, "--settle-time-s", "5e-5", "--report-only",
+         "--json", os.path.join(work, "swapped.json"),
+         "--pairs-json", os.path.join(work, "swapped-pairs.json")],
+        capture_output=True, text=True, timeout=300)
+    check(swapped.returncode == 0, f"swapped roles: {swapped.returncode}: {swapped.stderr[-2000:]}")
+    if swapped.returncode == 0:
+        back = json.load(open(os.path.join(work, "swapped.json")))["n4-7_T3_constant"][identity]
+        check(back["n"] == 16 and back["rejected"] is True,
+              f"swapped roles: {back['n']} pairs, rejected {back['rejected']}")
+        check(abs(back["t2"] - off["t2"]) <= 1e-9 * off["t2"],
+              f"swapped roles: T² {back['t2']} against {off['t2']}")
+        check(len(json.load(open(os.path.join(work, "observations.json")))) == 16 * 3,
+              "--report-only ran something")
+        check(json.load(open(os.path.join(work, "pairs.json"))) == pairs,
+              "--pairs-json elsewhere changed pairs.json")
     # Two sittings at once on the same --work, each with its own knob (the
     # references are there): observations.json ends with every run of both.
     sittings = []
