@@ -420,6 +420,7 @@ void ForceLoop::plan(std::size_t n) {
     padded_y_.assign(padded, 0.0);
     padded_z_.assign(padded, 0.0);
     padded_radius_.assign(padded, 0.0);
+    kept_radius_.clear(); // compute() fills r and r³ again
 }
 
 void ForceLoop::update_neighbour_list(const ParticleState& state, const PairCoefficients& c,
@@ -813,20 +814,22 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
         kept_mass_.assign(state.mass_g.begin(), state.mass_g.end());
         kept_hamaker_ = c.hamaker_erg;
         kept_h_min_ = c.h_min_cm;
+        // The far-field rows read r and r³ from padded copies (their padding
+        // stays 0), made again only when the radii change (or plan() reset them).
+        bool uniform = n > 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double ri = state.radius_cm[i];
+            padded_radius_[i] = ri;
+            radius_cubed_[i] = ri * ri * ri;
+            uniform = uniform && ri == state.radius_cm[0];
+        }
+        uniform_radius_ = uniform;
     }
-    // The far-field rows read r, r³ and the positions from padded copies
-    // (their padding stays 0).
-    bool uniform = n > 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const double ri = state.radius_cm[i];
-        padded_radius_[i] = ri;
-        radius_cubed_[i] = ri * ri * ri;
-        uniform = uniform && ri == state.radius_cm[0];
-    }
+    const bool uniform = uniform_radius_;
+    // The positions likewise, every evaluation.
     std::copy(state.x.begin(), state.x.end(), padded_x_.begin());
     std::copy(state.y.begin(), state.y.end(), padded_y_.begin());
     std::copy(state.z.begin(), state.z.end(), padded_z_.begin());
-    uniform_radius_ = uniform;
     // One radius: the held van der Waals force F(h_min) of every pair (0: not uniform).
     uniform_held_dyn_ =
         uniform && c.hamaker_erg != 0.0
