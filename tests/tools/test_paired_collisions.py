@@ -148,6 +148,30 @@ if first.returncode == 0:
         have = sum(1 for k in observations if k.endswith("/" + knob))
         check(have == 16, f"{have} observations of {knob} after two sittings at once, want 16")
     check(len(observations) == 16 * 5, f"{len(observations)} observations, want 80")
+    # A group whose failed source has a replacement keeps it in a report of
+    # several groups when another group has no source yet (that group's cut
+    # must not stop the first one's seeds). Seed 2 is marked failed and its
+    # growth and runs stand for seed 5, the replacement.
+    group_dir = os.path.join(work, "n4-7_T3_constant")
+    os.rename(os.path.join(group_dir, "source-s2.h5"), os.path.join(group_dir, "source-s5.h5"))
+    with open(os.path.join(group_dir, "source-s2.h5.failed"), "w") as f:
+        f.write("(the test marks seed 2 failed)\n")
+    observations = {k.replace("n4-7_T3_constant/s2-", "n4-7_T3_constant/s5-"): v
+                    for k, v in observations.items()}
+    with open(os.path.join(work, "observations.json"), "w") as f:
+        json.dump(observations, f)
+    two = subprocess.run(
+        [TOOL, "--build", build, "--work", work, "--groups", "4-7:3:constant,4-7:1000:constant",
+         "--pairs", "16", "--knobs", identity, "--reference", "dt-factor=0.01", "--settle-time-s",
+         "5e-5", "--report-only", "--json", os.path.join(work, "two.json"), "--pairs-json",
+         os.path.join(work, "two-pairs.json")], capture_output=True, text=True, timeout=300)
+    check(two.returncode == 0, f"two groups, one without sources: {two.stderr[-2000:]}")
+    if two.returncode == 0:
+        kept = json.load(open(os.path.join(work, "two.json")))["n4-7_T3_constant"][identity]
+        check(kept["n"] == 16, f"two groups: {kept['n']} pairs of the first, want 16 (seed 5 "
+              "replacing seed 2)")
+        check(not os.path.exists(os.path.join(work, "n4-7_T1000_constant", "source-s1.h5")),
+              "--report-only grew a source")
 # Bad input names the value.
 bad = subprocess.run([TOOL, "--build", build, "--work", work, "--groups", "7-4:3:constant"],
                      capture_output=True, text=True, timeout=60)
