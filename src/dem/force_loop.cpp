@@ -824,19 +824,19 @@ void ForceLoop::compute(ParticleState& state, const PairCoefficients& c,
             uniform = uniform && ri == state.radius_cm[0];
         }
         uniform_radius_ = uniform;
+        // One radius: the held van der Waals force F(h_min) of every pair (0: not uniform).
+        uniform_held_dyn_ =
+            uniform && c.hamaker_erg != 0.0
+                ? vdw_force_dyn(2.0 * state.radius_cm[0], state.radius_cm[0] - state.radius_cm[0],
+                                radius_cubed_[0] * radius_cubed_[0], c.h_min_cm, c.hamaker_erg,
+                                c.h_min_cm)
+                : 0.0;
     }
     const bool uniform = uniform_radius_;
     // The positions likewise, every evaluation.
     std::copy(state.x.begin(), state.x.end(), padded_x_.begin());
     std::copy(state.y.begin(), state.y.end(), padded_y_.begin());
     std::copy(state.z.begin(), state.z.end(), padded_z_.begin());
-    // One radius: the held van der Waals force F(h_min) of every pair (0: not uniform).
-    uniform_held_dyn_ =
-        uniform && c.hamaker_erg != 0.0
-            ? vdw_force_dyn(2.0 * state.radius_cm[0], state.radius_cm[0] - state.radius_cm[0],
-                            radius_cubed_[0] * radius_cubed_[0], c.h_min_cm, c.hamaker_erg,
-                            c.h_min_cm)
-            : 0.0;
     uniform_cutoff_squared_ = uniform && c.vdw_cutoff_radii > 0.0
                                   ? vdw_cutoff_distance_squared(
                                         state.radius_cm[0], state.radius_cm[0], c.vdw_cutoff_radii)
